@@ -1,0 +1,2 @@
+//! rco: the LLM-RCO driving testbed.
+pub use mujoco_rs;
