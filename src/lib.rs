@@ -1,2 +1,23 @@
-//! rco: the LLM-RCO driving testbed.
+//! rco: the LLM-RCO driving testbed in MuJoCo.
+//!
+//! | module | owns |
+//! |---|---|
+//! | [`sim`] | MJCF loading, the physics loop, determinism digests |
+//! | [`vehicle`] | the ego sedan: action, tyre model, parameters, sensors |
+//! | [`world`] | worlds (the test track for now) and object classes |
+//! | [`control`] | lane paths, pure pursuit, speed control |
+//! | [`render`] | headless EGL rendering of the three cameras: RGB, segmentation, depth |
+//! | [`dynamics`] | driving the car through standard manoeuvres to characterise it |
+//! | [`episode`] | the demo drive on the test track |
+//! | [`bench`] | physics and rendering throughput |
+
+pub mod bench;
+pub mod control;
+pub mod dynamics;
+pub mod episode;
+pub mod render;
+pub mod sim;
+pub mod vehicle;
+pub mod world;
+
 pub use mujoco_rs;

@@ -1,1 +1,275 @@
-fn main() {}
+//! The `rco` command line: the binary edge, where errors become messages (anyhow).
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use clap::{Parser, Subcommand};
+
+use rco::render::{RenderConfig, RenderPreset};
+use rco::sim::Simulation;
+use rco::world::test_track;
+
+#[derive(Parser, Debug)]
+#[command(name = "rco", version, about = "LLM-RCO driving testbed in MuJoCo")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args, Debug, Clone)]
+struct RenderArgs {
+    /// Image width (px).
+    #[arg(long, default_value_t = 320)]
+    width: u32,
+    /// Image height (px).
+    #[arg(long, default_value_t = 240)]
+    height: u32,
+    /// Render preset.
+    #[arg(long, value_enum, default_value_t = RenderPreset::Fast)]
+    preset: RenderPreset,
+}
+
+impl RenderArgs {
+    fn config(&self) -> RenderConfig {
+        RenderConfig {
+            width: self.width,
+            height: self.height,
+            preset: self.preset,
+        }
+    }
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Drive an episode headless and print its figures (now: the sedan on the test track).
+    Run {
+        /// Simulated duration (s).
+        #[arg(long, default_value_t = 60.0)]
+        seconds: f64,
+        /// Target speed (km/h).
+        #[arg(long, default_value_t = 50.0)]
+        speed_kmh: f64,
+        /// Wet road (μ = 0.6) instead of dry (μ = 0.9).
+        #[arg(long)]
+        wet: bool,
+        /// Directory for the three camera images.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Print one JSON object instead of a summary.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        render: RenderArgs,
+    },
+    /// Characterise the sedan by driving it in MuJoCo (0-100, braking, turning, top speed).
+    Dynamics {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Render the three cameras at the test track's start: RGB, segmentation, depth, objects.
+    Render {
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        render: RenderArgs,
+    },
+    /// Physics and rendering throughput, with ratios to real time.
+    BenchSim {
+        /// Simulated seconds of physics to time.
+        #[arg(long, default_value_t = 60.0)]
+        physics_seconds: f64,
+        /// Three-camera frame sets per rendering case.
+        #[arg(long, default_value_t = 30)]
+        frames: u32,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write a world's MJCF (with the files it includes beside it) for stock MuJoCo tools.
+    ExportMjcf {
+        /// The world: `test_track` or `proving_ground`.
+        #[arg(long, default_value = "test_track")]
+        town: String,
+        /// The main MJCF file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn main() -> anyhow::Result<()> {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    rco::sim::mujoco_log::install();
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run {
+            seconds,
+            speed_kmh,
+            wet,
+            out,
+            json,
+            render,
+        } => run(seconds, speed_kmh, wet, out, json, render.config()),
+        Command::Dynamics { json } => dynamics(json),
+        Command::Render { out, render } => render_snapshot(out, render.config()),
+        Command::BenchSim {
+            physics_seconds,
+            frames,
+            json,
+        } => bench(physics_seconds, frames, json),
+        Command::ExportMjcf { town, out } => export(&town, &out),
+    }
+}
+
+fn run(
+    seconds: f64,
+    speed_kmh: f64,
+    wet: bool,
+    out: PathBuf,
+    json: bool,
+    render: RenderConfig,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        seconds.is_finite() && seconds > 0.0,
+        "--seconds must be positive"
+    );
+    anyhow::ensure!(
+        speed_kmh.is_finite() && (0.0..=200.0).contains(&speed_kmh),
+        "--speed-kmh must be in 0..=200"
+    );
+    let config = rco::episode::DriveConfig {
+        duration_s: seconds,
+        target_speed_mps: speed_kmh / 3.6,
+        road_mu: if wet {
+            test_track::WET_MU
+        } else {
+            test_track::DRY_MU
+        },
+        out_dir: Some(out),
+        render,
+        ..Default::default()
+    };
+    let report = rco::episode::drive(&config, |t, v| {
+        if !json {
+            eprintln!("  t = {t:6.1} s  speed = {:5.1} km/h", v * 3.6);
+        }
+    })
+    .context("the test-track episode failed")?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "test track, {:.0} s at {speed_kmh:.0} km/h target:",
+            report.game_time_s
+        );
+        println!(
+            "  distance        {:8.1} m  ({:.2} laps)",
+            report.distance_m, report.laps
+        );
+        println!(
+            "  mean speed      {:8.1} km/h (max {:.1})",
+            report.mean_speed_mps * 3.6,
+            report.max_speed_mps * 3.6
+        );
+        println!(
+            "  lane error      {:8.2} m max, {:.2} m rms",
+            report.max_lateral_error_m, report.rms_lateral_error_m
+        );
+        println!(
+            "  physics         {:8} steps in {:.2} s wall ({:.0}x real time)",
+            report.physics_steps, report.wall_time_s, report.real_time_factor
+        );
+        println!("  digest          {}", report.digest);
+        for f in &report.images {
+            println!("  wrote {f}");
+        }
+    }
+    Ok(())
+}
+
+fn dynamics(json: bool) -> anyhow::Result<()> {
+    let report = rco::dynamics::characterise().context("characterising the sedan")?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "sedan ({:.0} kg, wheelbase {:.2} m, full lock {:.1} deg):",
+            report.mass_kg, report.wheelbase_m, report.max_steer_deg
+        );
+        println!("  0-100 km/h           {:6.2} s", report.zero_to_100_kmh_s);
+        println!(
+            "  100-0 km/h dry       {:6.2} m",
+            report.braking_100_to_0_dry_m
+        );
+        println!(
+            "  100-0 km/h wet       {:6.2} m ({:.2}x dry)",
+            report.braking_100_to_0_wet_m, report.braking_wet_to_dry_ratio
+        );
+        println!(
+            "  turning radius       {:6.2} m",
+            report.min_turning_radius_m
+        );
+        println!("  top speed            {:6.1} km/h", report.top_speed_kmh);
+    }
+    Ok(())
+}
+
+fn render_snapshot(out: PathBuf, render: RenderConfig) -> anyhow::Result<()> {
+    let track = test_track::build(test_track::DRY_MU);
+    let model = track.source.load().context("loading the test track")?;
+    let mut sim = Simulation::new(model, track.road_mu)?;
+    let start = track.lane.point_at(0.0);
+    sim.place_ego(start[0], start[1], 0.0);
+    let images = rco::episode::write_camera_images(&mut sim, render, &out)
+        .context("rendering the cameras")?;
+    let objects_path = out.join("objects.json");
+    let json = serde_json::to_string_pretty(&images.visible)?;
+    std::fs::write(&objects_path, json)
+        .with_context(|| format!("writing {}", objects_path.display()))?;
+    for f in &images.files {
+        println!("wrote {f}");
+    }
+    println!("wrote {}", objects_path.display());
+    Ok(())
+}
+
+fn bench(physics_seconds: f64, frames: u32, json: bool) -> anyhow::Result<()> {
+    let report = rco::bench::run(physics_seconds, frames, &[(320, 240), (640, 480)])?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!(
+        "physics: {:.0} steps/s ({:.0}x real time at dt = {} s)",
+        report.physics_steps_per_s, report.physics_real_time_ratio, report.timestep_s
+    );
+    println!("rendering on {}:", report.render_device);
+    for r in &report.render {
+        println!(
+            "  {:7} {:4}x{:<4} {:6.1} three-camera RGB+seg frames/s  ({:.2}x real time at 10 Hz)",
+            r.preset.label(),
+            r.width,
+            r.height,
+            r.three_camera_frames_per_s,
+            r.real_time_ratio_at_10hz
+        );
+    }
+    Ok(())
+}
+
+fn export(town: &str, out: &std::path::Path) -> anyhow::Result<()> {
+    let source = match town {
+        "test_track" => test_track::build(test_track::DRY_MU).source,
+        "proving_ground" => rco::dynamics::proving_ground(),
+        other => anyhow::bail!("unknown town {other:?} (known: test_track, proving_ground)"),
+    };
+    source
+        .write_to(out)
+        .with_context(|| format!("exporting {town}"))?;
+    source
+        .load()
+        .with_context(|| format!("re-loading the exported {town}"))?;
+    println!("wrote {}", out.display());
+    Ok(())
+}

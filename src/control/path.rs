@@ -1,0 +1,140 @@
+//! A lane path: a polyline with arc length, projection of a point onto it, and look-ahead.
+
+/// A polyline of lane-centre points, optionally closed into a loop.
+#[derive(Debug, Clone)]
+pub struct LanePath {
+    points: Vec<[f64; 2]>,
+    /// Arc length at each point (m).
+    s: Vec<f64>,
+    closed: bool,
+}
+
+/// Where a point projects onto the path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projection {
+    /// Arc length of the foot point (m).
+    pub s_m: f64,
+    /// Signed lateral offset, left of the path positive (m).
+    pub lateral_m: f64,
+    /// Path heading at the foot point (rad).
+    pub heading_rad: f64,
+}
+
+impl LanePath {
+    /// A path through `points`. A closed path's last point should repeat its first.
+    pub fn new(points: Vec<[f64; 2]>, closed: bool) -> Self {
+        let mut s = Vec::with_capacity(points.len());
+        let mut acc = 0.0;
+        for (i, p) in points.iter().enumerate() {
+            if i > 0 {
+                let q = points[i - 1];
+                acc += ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
+            }
+            s.push(acc);
+        }
+        Self { points, s, closed }
+    }
+
+    /// Total length (m).
+    pub fn length_m(&self) -> f64 {
+        self.s.last().copied().unwrap_or(0.0)
+    }
+
+    /// The path's points.
+    pub fn points(&self) -> &[[f64; 2]] {
+        &self.points
+    }
+
+    /// Whether the path is a loop.
+    pub fn is_closed(&self) -> bool {
+        self.closed
+    }
+
+    /// Projects `p` onto the path (nearest segment).
+    pub fn project(&self, p: [f64; 2]) -> Option<Projection> {
+        let mut best: Option<(f64, Projection)> = None;
+        for i in 0..self.points.len().saturating_sub(1) {
+            let a = self.points[i];
+            let b = self.points[i + 1];
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len2 = dx * dx + dy * dy;
+            if len2 <= 0.0 {
+                continue;
+            }
+            let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0);
+            let fx = a[0] + t * dx;
+            let fy = a[1] + t * dy;
+            let d2 = (p[0] - fx).powi(2) + (p[1] - fy).powi(2);
+            if best.as_ref().is_none_or(|(bd, _)| d2 < *bd) {
+                let len = len2.sqrt();
+                let cross = (dx * (p[1] - a[1]) - dy * (p[0] - a[0])) / len;
+                best = Some((
+                    d2,
+                    Projection {
+                        s_m: self.s[i] + t * len,
+                        lateral_m: cross,
+                        heading_rad: dy.atan2(dx),
+                    },
+                ));
+            }
+        }
+        best.map(|(_, p)| p)
+    }
+
+    /// The point at arc length `s_m` (wrapped on a loop, clamped otherwise).
+    pub fn point_at(&self, s_m: f64) -> [f64; 2] {
+        let len = self.length_m();
+        if self.points.len() < 2 || len <= 0.0 {
+            return self.points.first().copied().unwrap_or([0.0, 0.0]);
+        }
+        let s = if self.closed {
+            s_m.rem_euclid(len)
+        } else {
+            s_m.clamp(0.0, len)
+        };
+        let i = match self.s.binary_search_by(|v| v.total_cmp(&s)) {
+            Ok(i) => i.min(self.points.len() - 2),
+            Err(i) => i.saturating_sub(1).min(self.points.len() - 2),
+        };
+        let seg = self.s[i + 1] - self.s[i];
+        let t = if seg > 0.0 {
+            (s - self.s[i]) / seg
+        } else {
+            0.0
+        };
+        let a = self.points[i];
+        let b = self.points[i + 1];
+        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn projection_on_a_straight_line() {
+        let path = LanePath::new(vec![[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]], false);
+        let p = path.project([12.0, 1.5]).unwrap();
+        assert!((p.s_m - 12.0).abs() < 1e-12);
+        assert!((p.lateral_m - 1.5).abs() < 1e-12);
+        assert_eq!(path.point_at(15.0), [15.0, 0.0]);
+        assert_eq!(path.point_at(99.0), [20.0, 0.0]);
+    }
+
+    #[test]
+    fn loops_wrap() {
+        let path = LanePath::new(
+            vec![
+                [0.0, 0.0],
+                [10.0, 0.0],
+                [10.0, 10.0],
+                [0.0, 10.0],
+                [0.0, 0.0],
+            ],
+            true,
+        );
+        assert!((path.length_m() - 40.0).abs() < 1e-12);
+        assert_eq!(path.point_at(45.0), [5.0, 0.0]);
+    }
+}

@@ -1,0 +1,54 @@
+//! Headless rendering of the ego car's three cameras (left, front, right): RGB, metric
+//! depth and object segmentation, through EGL with no display server, plus writing them
+//! as PNG files.
+
+pub mod camera_renderer;
+pub mod egl_context;
+pub mod image_files;
+pub mod objects;
+pub mod preset;
+
+pub use camera_renderer::{CameraFrame, CameraRenderer, Passes};
+pub use objects::{ObjectInfo, ObjectTable, VisibleObject, visible_objects};
+pub use preset::{RenderConfig, RenderPreset};
+
+/// Rendering errors.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No headless GL context could be opened.
+    #[error("no headless OpenGL context: {detail}")]
+    NoEgl {
+        /// What EGL and each device said.
+        detail: String,
+    },
+    /// The GL context failed after it was opened.
+    #[error("OpenGL context error: {detail}")]
+    Context {
+        /// The driver's message.
+        detail: String,
+    },
+    /// The resolution is zero or larger than 4096.
+    #[error("image size {width}x{height} is not renderable (1..=4096 on each side)")]
+    BadResolution {
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+    },
+    /// A camera id beyond the model's cameras.
+    #[error("camera {id} does not exist (the model has {count})")]
+    NoSuchCamera {
+        /// The id asked for.
+        id: usize,
+        /// How many there are.
+        count: usize,
+    },
+    /// An image file could not be written.
+    #[error("writing {path}: {message}")]
+    Write {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        message: String,
+    },
+}

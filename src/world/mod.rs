@@ -1,0 +1,6 @@
+//! Worlds the ego car drives in, and the object classes of their bodies and geoms.
+
+pub mod classes;
+pub mod test_track;
+
+pub use classes::ObjectClass;
