@@ -200,10 +200,20 @@ impl Simulation {
             ctrl[a[2]] = forces.rear_long_n;
             ctrl[a[3]] = forces.rear_lat_n;
         }
-        let before = self.data.time();
+        let warnings_before = self.instability_warnings();
         self.data.step();
         self.steps += 1;
-        self.check_finite(before)
+        self.check_finite(warnings_before)
+    }
+
+    /// MuJoCo's count of bad-position, bad-velocity and bad-acceleration warnings: each one
+    /// means MuJoCo found a non-finite or huge value and reset the state.
+    fn instability_warnings(&self) -> i64 {
+        let w = self.data.warning();
+        [MjtWarning::mjWARN_BADQPOS, MjtWarning::mjWARN_BADQVEL, MjtWarning::mjWARN_BADQACC, MjtWarning::mjWARN_BADCTRL]
+            .iter()
+            .map(|k| i64::from(w[*k as usize].number))
+            .sum()
     }
 
     /// Steps for `duration_s` of simulated time under a constant action.
@@ -218,12 +228,12 @@ impl Simulation {
         Ok(())
     }
 
-    fn check_finite(&self, time_before_s: f64) -> Result<(), SimError> {
+    fn check_finite(&self, warnings_before: i64) -> Result<(), SimError> {
         let time_s = self.data.time();
-        if time_s < time_before_s {
+        if self.instability_warnings() > warnings_before {
             return Err(SimError::Diverged {
-                time_s: time_before_s,
-                what: "MuJoCo reset the state after an unstable acceleration".into(),
+                time_s,
+                what: "MuJoCo found a non-finite or unstable state (or control) and reset the simulation".into(),
             });
         }
         if let Some(i) = self.data.qpos().iter().position(|v| !v.is_finite()) {
