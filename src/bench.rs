@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::control::PathFollower;
 use crate::render::{CameraRenderer, Passes, RenderConfig, RenderPreset};
 use crate::sim::Simulation;
 use crate::vehicle::Action;
@@ -54,10 +55,16 @@ pub fn run(
     let mut sim = Simulation::new(track.source.load()?, track.road_mu)?;
     let start = track.lane.point_at(0.0);
     sim.place_ego(start[0], start[1], 0.0);
-    let action = Action::new(0.4, 0.0, 0.05);
+    // Lane following at 50 km/h, the controller at 20 Hz: the physics of a real episode.
+    let mut follower = PathFollower::for_sedan(sim.sedan());
+    let steps_per_control = (0.05 / sim.timestep_s()).round().max(1.0) as u64;
     let steps = (physics_secs / sim.timestep_s()).round() as u64;
+    let mut action = Action::default();
     let t0 = Instant::now();
-    for _ in 0..steps {
+    for i in 0..steps {
+        if i % steps_per_control == 0 {
+            action = follower.action(&track.lane, &sim.ego_state(), 50.0 / 3.6, 0.05);
+        }
         sim.step(action)?;
     }
     let physics_wall = t0.elapsed().as_secs_f64().max(1e-9);
@@ -84,6 +91,7 @@ pub fn run(
             let t0 = Instant::now();
             for _ in 0..frames {
                 sim.step(action)?;
+                action = follower.action(&track.lane, &sim.ego_state(), 50.0 / 3.6, 0.05);
                 for cam in cams {
                     renderer.render(
                         sim.data_mut(),

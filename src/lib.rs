@@ -9,7 +9,7 @@
 //! | [`render`] | headless EGL rendering of the three cameras: RGB, segmentation, depth |
 //! | [`dynamics`] | driving the car through standard manoeuvres to characterise it |
 //! | [`episode`] | the demo drive on the test track |
-//! | [`bench`] | physics and rendering throughput |
+//! | [`mod@bench`] | physics and rendering throughput |
 
 pub mod bench;
 pub mod control;

@@ -10,8 +10,15 @@ use rco::world::test_track;
 fn truncated_mjcf_names_the_file_and_position() {
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("broken.xml");
-    std::fs::write(&path, "<mujoco>\n  <worldbody>\n    <geom type=\"box\" size=\"1 1 1\"/>\n").expect("write");
-    let err = MjcfSource::from_file(&path).expect("reads").load().unwrap_err();
+    std::fs::write(
+        &path,
+        "<mujoco>\n  <worldbody>\n    <geom type=\"box\" size=\"1 1 1\"/>\n",
+    )
+    .expect("write");
+    let err = MjcfSource::from_file(&path)
+        .expect("reads")
+        .load()
+        .unwrap_err();
     let text = err.to_string();
     assert!(matches!(err, MjcfError::Malformed { .. }), "{text}");
     assert!(text.contains("broken.xml"), "{text}");
@@ -22,10 +29,16 @@ fn mujoco_schema_errors_keep_mujocos_message_and_the_path() {
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("schema.xml");
     std::fs::write(&path, "<mujoco><worldbody><geom type=\"box\" size=\"1 1 1\" colour=\"red\"/></worldbody></mujoco>").expect("write");
-    let err = MjcfSource::from_file(&path).expect("reads").load().unwrap_err();
+    let err = MjcfSource::from_file(&path)
+        .expect("reads")
+        .load()
+        .unwrap_err();
     let text = err.to_string();
     assert!(matches!(err, MjcfError::Load { .. }), "{text}");
-    assert!(text.contains("schema.xml") && text.contains("colour"), "{text}");
+    assert!(
+        text.contains("schema.xml") && text.contains("colour"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -43,7 +56,8 @@ fn missing_files_and_includes_are_io_errors() {
 fn a_world_without_the_sedan_is_refused() {
     let source = MjcfSource {
         origin: "empty world".into(),
-        main_xml: "<mujoco><worldbody><geom type=\"plane\" size=\"1 1 1\"/></worldbody></mujoco>".into(),
+        main_xml: "<mujoco><worldbody><geom type=\"plane\" size=\"1 1 1\"/></worldbody></mujoco>"
+            .into(),
         includes: vec![],
     };
     let err = Simulation::new(source.load().expect("loads"), 0.9).unwrap_err();
@@ -58,8 +72,14 @@ fn sim() -> Simulation {
 #[test]
 fn unphysical_friction_is_refused() {
     let mut sim = sim();
-    assert!(matches!(sim.set_road_friction(f64::NAN), Err(SimError::BadFriction(_))));
-    assert!(matches!(sim.set_road_friction(3.0), Err(SimError::BadFriction(_))));
+    assert!(matches!(
+        sim.set_road_friction(f64::NAN),
+        Err(SimError::BadFriction(_))
+    ));
+    assert!(matches!(
+        sim.set_road_friction(3.0),
+        Err(SimError::BadFriction(_))
+    ));
     assert!(sim.set_road_friction(0.6).is_ok());
 }
 
@@ -76,7 +96,11 @@ fn nan_controls_fall_back_to_braking() {
         .expect("steps");
     }
     assert_eq!(sim.last_action(), Action::FULL_BRAKE);
-    assert!(sim.ego_state().speed_mps < 10.0 - 5.0, "braked to {}", sim.ego_state().speed_mps);
+    assert!(
+        sim.ego_state().speed_mps < 10.0 - 5.0,
+        "braked to {}",
+        sim.ego_state().speed_mps
+    );
 }
 
 #[test]

@@ -2,7 +2,9 @@
 //! segmentation finds known objects where the geometry puts them, depth is metric, both
 //! presets render, and bad requests are errors, not crashes.
 
-use rco::render::{CameraRenderer, Passes, RenderConfig, RenderError, RenderPreset, visible_objects};
+use rco::render::{
+    CameraRenderer, Passes, RenderConfig, RenderError, RenderPreset, visible_objects,
+};
 use rco::sim::Simulation;
 use rco::world::{ObjectClass, test_track};
 
@@ -10,7 +12,8 @@ use rco::world::{ObjectClass, test_track};
 /// ahead and to the right, 10 m ahead of the centre of mass.
 fn sim_before_pedestrian() -> Simulation {
     let track = test_track::build(test_track::DRY_MU);
-    let mut sim = Simulation::new(track.source.load().expect("loads"), track.road_mu).expect("binds");
+    let mut sim =
+        Simulation::new(track.source.load().expect("loads"), track.road_mu).expect("binds");
     sim.place_ego(60.0, -test_track::LANE_WIDTH_M / 2.0, 0.0);
     sim
 }
@@ -18,9 +21,12 @@ fn sim_before_pedestrian() -> Simulation {
 #[test]
 fn front_camera_sees_the_pedestrian_right_of_centre_at_its_depth() {
     let mut sim = sim_before_pedestrian();
-    let mut renderer = CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL context");
+    let mut renderer =
+        CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL context");
     let front = sim.ego().cameras[1];
-    let frame = renderer.render(sim.data_mut(), front, Passes::ALL).expect("renders");
+    let frame = renderer
+        .render(sim.data_mut(), front, Passes::ALL)
+        .expect("renders");
     assert_eq!((frame.width, frame.height), (320, 240));
     assert_eq!(frame.rgb.len(), 320 * 240 * 3);
     assert_eq!(frame.depth_m.len(), 320 * 240);
@@ -43,17 +49,32 @@ fn front_camera_sees_the_pedestrian_right_of_centre_at_its_depth() {
     let mean_col = pixels.iter().map(|i| (i % 320) as f64).sum::<f64>() / pixels.len() as f64;
     // Bearing atan(4.25 / 8.7) ≈ 26° right of the axis; 100° horizontal field of view.
     let expected_col = 160.0 + 160.0 * (4.25f64 / 8.7).atan().tan() / 50f64.to_radians().tan();
-    assert!((mean_col - expected_col).abs() < 20.0, "pedestrian at column {mean_col}, expected {expected_col}");
+    assert!(
+        (mean_col - expected_col).abs() < 20.0,
+        "pedestrian at column {mean_col}, expected {expected_col}"
+    );
     // The camera is 1.3 m ahead of the centre of mass: 8.7 m to the pedestrian's axis.
     let mut depths: Vec<f32> = pixels.iter().map(|&i| frame.depth_m[i]).collect();
     depths.sort_by(f32::total_cmp);
     let median = depths[depths.len() / 2];
-    assert!((8.2..=8.9).contains(&median), "median pedestrian depth {median} m");
+    assert!(
+        (8.2..=8.9).contains(&median),
+        "median pedestrian depth {median} m"
+    );
 
     let visible = visible_objects(&frame.segmentation, table);
     let classes: Vec<ObjectClass> = visible.iter().map(|v| v.class).collect();
-    for class in [ObjectClass::Road, ObjectClass::Pedestrian, ObjectClass::Building, ObjectClass::Vegetation, ObjectClass::RoadMarking] {
-        assert!(classes.contains(&class), "{class:?} missing from {classes:?}");
+    for class in [
+        ObjectClass::Road,
+        ObjectClass::Pedestrian,
+        ObjectClass::Building,
+        ObjectClass::Vegetation,
+        ObjectClass::RoadMarking,
+    ] {
+        assert!(
+            classes.contains(&class),
+            "{class:?} missing from {classes:?}"
+        );
     }
     let total: u64 = visible.iter().map(|v| v.pixels).sum();
     let sky = frame.segmentation.iter().filter(|id| **id < 0).count() as u64;
@@ -65,17 +86,26 @@ fn front_camera_sees_the_pedestrian_right_of_centre_at_its_depth() {
 #[test]
 fn left_and_right_cameras_look_sideways() {
     let mut sim = sim_before_pedestrian();
-    let mut renderer = CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL context");
+    let mut renderer =
+        CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL context");
     let [left, _, right] = sim.ego().cameras;
     let see = |renderer: &mut CameraRenderer, sim: &mut Simulation, cam| {
-        let frame = renderer.render(sim.data_mut(), cam, Passes::ALL).expect("renders");
+        let frame = renderer
+            .render(sim.data_mut(), cam, Passes::ALL)
+            .expect("renders");
         visible_objects(&frame.segmentation, renderer.objects())
     };
     let right_view = see(&mut renderer, &mut sim, right);
     // Buildings stand right of the bottom straight; the right camera sees them.
-    assert!(right_view.iter().any(|v| v.class == ObjectClass::Building), "{right_view:?}");
+    assert!(
+        right_view.iter().any(|v| v.class == ObjectClass::Building),
+        "{right_view:?}"
+    );
     let left_view = see(&mut renderer, &mut sim, left);
-    assert!(left_view.iter().all(|v| v.name != "pedestrian_0"), "the pedestrian is right, not left");
+    assert!(
+        left_view.iter().all(|v| v.name != "pedestrian_0"),
+        "the pedestrian is right, not left"
+    );
 }
 
 #[test]
@@ -88,14 +118,21 @@ fn quality_preset_and_other_resolutions_render() {
     };
     let mut renderer = CameraRenderer::new(sim.model(), config).expect("EGL context");
     let front = sim.ego().cameras[1];
-    let frame = renderer.render(sim.data_mut(), front, Passes::RGB).expect("renders");
+    let frame = renderer
+        .render(sim.data_mut(), front, Passes::RGB)
+        .expect("renders");
     assert_eq!(frame.rgb.len(), 160 * 120 * 3);
     assert!(frame.depth_m.is_empty() && frame.segmentation.is_empty());
     // Not a blank image: the sky is bright, the road dark.
     let top = &frame.rgb[..160 * 3];
     let bottom = &frame.rgb[frame.rgb.len() - 160 * 3..];
     let mean = |px: &[u8]| px.iter().map(|v| f64::from(*v)).sum::<f64>() / px.len() as f64;
-    assert!(mean(top) > mean(bottom) + 40.0, "top {} bottom {}", mean(top), mean(bottom));
+    assert!(
+        mean(top) > mean(bottom) + 40.0,
+        "top {} bottom {}",
+        mean(top),
+        mean(bottom)
+    );
 }
 
 #[test]
@@ -106,8 +143,17 @@ fn bad_requests_are_errors() {
         height: 240,
         preset: RenderPreset::Fast,
     };
-    assert!(matches!(CameraRenderer::new(sim.model(), zero), Err(RenderError::BadResolution { .. })));
-    let mut renderer = CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL context");
-    let err = renderer.render(sim.data_mut(), 99, Passes::RGB).unwrap_err();
-    assert!(matches!(err, RenderError::NoSuchCamera { id: 99, .. }), "{err}");
+    assert!(matches!(
+        CameraRenderer::new(sim.model(), zero),
+        Err(RenderError::BadResolution { .. })
+    ));
+    let mut renderer =
+        CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL context");
+    let err = renderer
+        .render(sim.data_mut(), 99, Passes::RGB)
+        .unwrap_err();
+    assert!(
+        matches!(err, RenderError::NoSuchCamera { id: 99, .. }),
+        "{err}"
+    );
 }

@@ -8,14 +8,24 @@ fn rco() -> Command {
 }
 
 fn json_of(output: &std::process::Output) -> serde_json::Value {
-    assert!(output.status.success(), "stderr: {}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     serde_json::from_slice(&output.stdout).expect("stdout is one JSON object")
 }
 
 #[test]
 fn dynamics_json_has_the_contract_keys() {
     let v = json_of(&rco().args(["dynamics", "--json"]).output().expect("runs"));
-    for key in ["zero_to_100_kmh_s", "braking_100_to_0_dry_m", "braking_100_to_0_wet_m", "min_turning_radius_m", "top_speed_kmh"] {
+    for key in [
+        "zero_to_100_kmh_s",
+        "braking_100_to_0_dry_m",
+        "braking_100_to_0_wet_m",
+        "min_turning_radius_m",
+        "top_speed_kmh",
+    ] {
         assert!(v[key].as_f64().is_some_and(f64::is_finite), "{key} in {v}");
     }
 }
@@ -23,8 +33,16 @@ fn dynamics_json_has_the_contract_keys() {
 #[test]
 fn render_writes_three_cameras_and_the_objects() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let out = rco().args(["render", "--out"]).arg(dir.path()).output().expect("runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = rco()
+        .args(["render", "--out"])
+        .arg(dir.path())
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     for cam in ["left", "front", "right"] {
         for kind in ["rgb", "seg", "depth"] {
             let p = dir.path().join(format!("{cam}_{kind}.png"));
@@ -32,12 +50,20 @@ fn render_writes_three_cameras_and_the_objects() {
             assert_eq!(&bytes[1..4], b"PNG", "{}", p.display());
         }
     }
-    let objects: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("objects.json")).expect("objects.json")).expect("json");
+    let objects: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(dir.path().join("objects.json")).expect("objects.json"),
+    )
+    .expect("json");
     for cam in ["left", "front", "right"] {
         let list = objects[cam].as_array().expect("a list per camera");
         assert!(!list.is_empty());
         for o in list {
-            assert!(o["name"].is_string() && o["class"].is_string() && o["pixels"].as_u64().is_some_and(|p| p > 0), "{o}");
+            assert!(
+                o["name"].is_string()
+                    && o["class"].is_string()
+                    && o["pixels"].as_u64().is_some_and(|p| p > 0),
+                "{o}"
+            );
         }
     }
     let front = objects["front"].as_array().expect("front");
@@ -47,9 +73,18 @@ fn render_writes_three_cameras_and_the_objects() {
 #[test]
 fn run_json_reports_a_drive() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let v = json_of(&rco().args(["run", "--seconds", "8", "--json", "--out"]).arg(dir.path()).output().expect("runs"));
+    let v = json_of(
+        &rco()
+            .args(["run", "--seconds", "8", "--json", "--out"])
+            .arg(dir.path())
+            .output()
+            .expect("runs"),
+    );
     assert!(v["distance_m"].as_f64().is_some_and(|d| d > 40.0), "{v}");
-    assert!(v["max_lateral_error_m"].as_f64().is_some_and(|e| e < 1.5), "{v}");
+    assert!(
+        v["max_lateral_error_m"].as_f64().is_some_and(|e| e < 1.5),
+        "{v}"
+    );
     assert_eq!(v["digest"].as_str().map(str::len), Some(64));
     assert_eq!(v["images"].as_array().map(Vec::len), Some(9));
 }
@@ -60,7 +95,10 @@ fn missing_egl_is_a_clear_error() {
     let out = rco()
         .args(["render", "--out"])
         .arg(dir.path())
-        .env("__EGL_VENDOR_LIBRARY_FILENAMES", "/nonexistent/egl_vendor.json")
+        .env(
+            "__EGL_VENDOR_LIBRARY_FILENAMES",
+            "/nonexistent/egl_vendor.json",
+        )
         .env("__EGL_VENDOR_LIBRARY_DIRS", "/nonexistent")
         .output()
         .expect("runs");
@@ -73,12 +111,26 @@ fn missing_egl_is_a_clear_error() {
 fn export_mjcf_writes_a_loadable_world_with_its_includes() {
     let dir = tempfile::tempdir().expect("tempdir");
     let main = dir.path().join("track.xml");
-    let out = rco().args(["export-mjcf", "--town", "test_track", "--out"]).arg(&main).output().expect("runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = rco()
+        .args(["export-mjcf", "--town", "test_track", "--out"])
+        .arg(&main)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(dir.path().join("models/sedan.xml").is_file());
-    let loaded = rco::sim::MjcfSource::from_file(&main).expect("reads").load();
+    let loaded = rco::sim::MjcfSource::from_file(&main)
+        .expect("reads")
+        .load();
     assert!(loaded.is_ok(), "{:?}", loaded.err());
-    let bad = rco().args(["export-mjcf", "--town", "atlantis", "--out"]).arg(&main).output().expect("runs");
+    let bad = rco()
+        .args(["export-mjcf", "--town", "atlantis", "--out"])
+        .arg(&main)
+        .output()
+        .expect("runs");
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown town"));
 }

@@ -14,7 +14,8 @@ const GOLDEN_DIGEST: &str = "8cc06b6adce4270974f94c7b9bd7f7ec56de583b84fc1145133
 /// Throttle ramp, a steering sine, then braking: 2 s at 200 Hz.
 fn scripted_drive() -> (String, Vec<String>) {
     let track = test_track::build(test_track::DRY_MU);
-    let mut sim = Simulation::new(track.source.load().expect("loads"), track.road_mu).expect("binds");
+    let mut sim =
+        Simulation::new(track.source.load().expect("loads"), track.road_mu).expect("binds");
     let start = track.lane.point_at(0.0);
     sim.place_ego(start[0], start[1], 0.0);
     sim.set_ego_speed(8.0);
@@ -49,5 +50,8 @@ fn scripted_drive_matches_the_golden_digest() {
         println!("golden digest: {digest}");
         return;
     }
-    assert_eq!(digest, GOLDEN_DIGEST, "the physics changed; see the module doc to re-make the digest");
+    assert_eq!(
+        digest, GOLDEN_DIGEST,
+        "the physics changed; see the module doc to re-make the digest"
+    );
 }

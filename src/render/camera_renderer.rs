@@ -115,8 +115,10 @@ impl CameraRenderer {
             flags[MjtRndFlag::mjRND_REFLECTION as usize] = config.preset.reflections() as u8;
             flags[MjtRndFlag::mjRND_SKYBOX as usize] = 1;
         }
-        let mut option = MjvOption::default();
-        option.sitegroup = [0; 6];
+        let option = MjvOption {
+            sitegroup: [0; 6],
+            ..MjvOption::default()
+        };
         let extent = model.stat().extent as f32;
         let map = &model.vis().map;
         let pixels = (config.width * config.height) as usize;

@@ -29,9 +29,8 @@ impl ObjectTable {
         let mut objects: Vec<ObjectInfo> = Vec::new();
         let mut by_name: std::collections::BTreeMap<String, usize> = Default::default();
         let mut geom_object = Vec::with_capacity(model.ngeom() as usize);
-        let bodies = model.geom_bodyid();
-        for g in 0..model.ngeom() as usize {
-            let body = bodies[g] as usize;
+        for (g, &body) in model.geom_bodyid().iter().enumerate() {
+            let body = body as usize;
             let name = if body != 0 {
                 model
                     .id_to_name(MjtObjBase::mjOBJ_BODY, body)

@@ -210,10 +210,15 @@ impl Simulation {
     /// means MuJoCo found a non-finite or huge value and reset the state.
     fn instability_warnings(&self) -> i64 {
         let w = self.data.warning();
-        [MjtWarning::mjWARN_BADQPOS, MjtWarning::mjWARN_BADQVEL, MjtWarning::mjWARN_BADQACC, MjtWarning::mjWARN_BADCTRL]
-            .iter()
-            .map(|k| i64::from(w[*k as usize].number))
-            .sum()
+        [
+            MjtWarning::mjWARN_BADQPOS,
+            MjtWarning::mjWARN_BADQVEL,
+            MjtWarning::mjWARN_BADQACC,
+            MjtWarning::mjWARN_BADCTRL,
+        ]
+        .iter()
+        .map(|k| i64::from(w[*k as usize].number))
+        .sum()
     }
 
     /// Steps for `duration_s` of simulated time under a constant action.

@@ -1,4 +1,4 @@
-//! The paper's action A = [throttle, brake, steer] ∈ [0,1] × [0,1] × [−1,1].
+//! The paper's action A = (throttle, brake, steer) in \[0,1\] × \[0,1\] × \[−1,1\].
 
 use serde::{Deserialize, Serialize};
 

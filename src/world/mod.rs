@@ -1,6 +1,7 @@
 //! Worlds the ego car drives in, and the object classes of their bodies and geoms.
 
 pub mod classes;
+pub mod mesh;
 pub mod test_track;
 
 pub use classes::ObjectClass;

@@ -6,6 +6,7 @@
 
 use std::fmt::Write as _;
 
+use super::mesh::TriMesh;
 use crate::control::path::LanePath;
 use crate::sim::mjcf::{MjcfSource, SEDAN_INCLUDE_PATH};
 
@@ -36,6 +37,7 @@ pub fn build(road_mu: f64) -> TestTrack {
     let lane = LanePath::new(oval_points(-LANE_WIDTH_M / 2.0, 1.0), true);
     let centre = oval_points(0.0, 4.0);
     let mut xml = String::new();
+    let mut meshes = String::new();
     let _ = write!(
         xml,
         r#"<mujoco model="rco_test_track">
@@ -74,53 +76,38 @@ pub fn build(road_mu: f64) -> TestTrack {
         cy = BEND_RADIUS_M,
     );
 
-    // Road surface: one thin box per segment of the centre line, wide enough for two lanes.
+    // Road surface and markings: one mesh each (geom count drives step and render cost).
     let road_half_width = LANE_WIDTH_M + 0.5;
-    for (i, seg) in centre.windows(2).enumerate() {
-        strip(
-            &mut xml,
-            &format!("road_{i}"),
-            seg[0],
-            seg[1],
-            road_half_width,
-            -0.01,
-            0.01,
-            "asphalt",
-            0.05,
-        );
+    let mut road = TriMesh::new();
+    for seg in centre.windows(2) {
+        road.add_strip(seg[0], seg[1], road_half_width, -0.02, 0.0, 0.05);
     }
-    // Markings: dashed yellow centre line, solid white edge lines.
-    let inner = oval_points(LANE_WIDTH_M, 2.0);
-    let outer = oval_points(-LANE_WIDTH_M, 2.0);
+    let mut centre_line = TriMesh::new();
     for (i, seg) in centre.windows(2).enumerate() {
         if i % 2 == 0 {
-            strip(
-                &mut xml,
-                &format!("marking_centre_{i}"),
-                seg[0],
-                seg[1],
-                0.075,
-                0.0015,
-                0.001,
-                "paint_yellow",
-                0.0,
-            );
+            centre_line.add_strip(seg[0], seg[1], 0.075, 0.0, 0.003, 0.0);
         }
     }
-    for (name, line) in [("inner", &inner), ("outer", &outer)] {
-        for (i, seg) in line.windows(2).enumerate() {
-            strip(
-                &mut xml,
-                &format!("marking_edge_{name}_{i}"),
-                seg[0],
-                seg[1],
-                0.08,
-                0.0015,
-                0.001,
-                "paint_white",
-                0.05,
-            );
+    let mut edges = TriMesh::new();
+    for line in [
+        oval_points(LANE_WIDTH_M, 2.0),
+        oval_points(-LANE_WIDTH_M, 2.0),
+    ] {
+        for seg in line.windows(2) {
+            edges.add_strip(seg[0], seg[1], 0.08, 0.0, 0.003, 0.02);
         }
+    }
+    for (name, mesh, material) in [
+        ("road_surface", &road, "asphalt"),
+        ("marking_centre", &centre_line, "paint_yellow"),
+        ("marking_edges", &edges, "paint_white"),
+    ] {
+        meshes.push_str(&mesh.to_mjcf_asset(name));
+        meshes.push('\n');
+        let _ = writeln!(
+            xml,
+            r#"    <geom name="{name}" type="mesh" mesh="{name}" material="{material}" contype="0" conaffinity="0"/>"#
+        );
     }
 
     // Buildings along the outside of the bottom straight and at the far bend.
@@ -183,42 +170,15 @@ pub fn build(road_mu: f64) -> TestTrack {
             r#"    <geom name="cone_{i}" type="cylinder" pos="{x} -4.6 0.35" size="0.15 0.35" material="cone_orange"/>"#
         );
     }
-    xml.push_str("  </worldbody>\n</mujoco>\n");
+    xml.push_str("  </worldbody>\n  <asset>\n");
+    xml.push_str(&meshes);
+    xml.push_str("  </asset>\n</mujoco>\n");
 
     TestTrack {
         source: MjcfSource::with_sedan("generated test track", xml),
         lane,
         road_mu,
     }
-}
-
-/// A flat box between two points of a line: `half_width` across, top at `top_z`.
-#[allow(clippy::too_many_arguments)]
-fn strip(
-    xml: &mut String,
-    name: &str,
-    a: [f64; 2],
-    b: [f64; 2],
-    half_width: f64,
-    top_z: f64,
-    half_thickness: f64,
-    material: &str,
-    overlap: f64,
-) {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len = (dx * dx + dy * dy).sqrt();
-    if len < 1e-6 {
-        return;
-    }
-    let yaw = dy.atan2(dx);
-    let _ = writeln!(
-        xml,
-        r#"    <geom name="{name}" type="box" pos="{x:.4} {y:.4} {z:.4}" size="{hl:.4} {half_width:.4} {half_thickness:.4}" euler="0 0 {yaw:.6}" material="{material}" contype="0" conaffinity="0"/>"#,
-        x = (a[0] + b[0]) / 2.0,
-        y = (a[1] + b[1]) / 2.0,
-        z = top_z - half_thickness,
-        hl = len / 2.0 + overlap,
-    );
 }
 
 /// Points along the oval, offset `left_offset_m` to the left of the centre line (negative:
