@@ -17,6 +17,7 @@ pub mod dynamics;
 pub mod episode;
 pub mod render;
 pub mod sim;
+pub mod town;
 pub mod vehicle;
 pub mod world;
 

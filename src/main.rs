@@ -67,11 +67,23 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Render the three cameras at the test track's start: RGB, segmentation, depth, objects.
+    /// Render the three cameras: RGB, segmentation, depth and the visible objects.
     Render {
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
+        /// A town to render instead of the test track.
+        #[arg(long)]
+        town: Option<String>,
+        /// Ego pose `x,y,yaw_deg` (default: the test track's start, or the town's first lane).
+        #[arg(long, value_parser = parse_pose)]
+        at: Option<[f64; 3]>,
+        /// Weather (towns).
+        #[arg(long, value_enum, default_value_t = rco::world::atmosphere::Weather::Clear)]
+        weather: rco::world::atmosphere::Weather,
+        /// Daylight (towns).
+        #[arg(long, value_enum, default_value_t = rco::world::atmosphere::Daylight::Noon)]
+        daylight: rco::world::atmosphere::Daylight,
         #[command(flatten)]
         render: RenderArgs,
     },
@@ -89,9 +101,15 @@ enum Command {
     },
     /// Write a world's MJCF (with the files it includes beside it) for stock MuJoCo tools.
     ExportMjcf {
-        /// The world: `test_track` or `proving_ground`.
-        #[arg(long, default_value = "test_track")]
+        /// The world: a town (`downtown`, `suburb`, `arterial`, or a town .toml), `test_track` or `proving_ground`.
+        #[arg(long, default_value = "downtown")]
         town: String,
+        /// Weather of the exported town.
+        #[arg(long, value_enum, default_value_t = rco::world::atmosphere::Weather::Clear)]
+        weather: rco::world::atmosphere::Weather,
+        /// Daylight of the exported town.
+        #[arg(long, value_enum, default_value_t = rco::world::atmosphere::Daylight::Noon)]
+        daylight: rco::world::atmosphere::Daylight,
         /// The main MJCF file to write.
         #[arg(long)]
         out: PathBuf,
@@ -112,13 +130,35 @@ fn main() -> anyhow::Result<()> {
             render,
         } => run(seconds, speed_kmh, wet, out, json, render.config()),
         Command::Dynamics { json } => dynamics(json),
-        Command::Render { out, render } => render_snapshot(out, render.config()),
+        Command::Render {
+            out,
+            town,
+            at,
+            weather,
+            daylight,
+            render,
+        } => render_snapshot(
+            out,
+            town.as_deref(),
+            at,
+            rco::world::atmosphere::Atmosphere::new(weather, daylight),
+            render.config(),
+        ),
         Command::BenchSim {
             physics_seconds,
             frames,
             json,
         } => bench(physics_seconds, frames, json),
-        Command::ExportMjcf { town, out } => export(&town, &out),
+        Command::ExportMjcf {
+            town,
+            out,
+            weather,
+            daylight,
+        } => export(
+            &town,
+            &out,
+            rco::world::atmosphere::Atmosphere::new(weather, daylight),
+        ),
     }
 }
 
@@ -215,12 +255,59 @@ fn dynamics(json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn render_snapshot(out: PathBuf, render: RenderConfig) -> anyhow::Result<()> {
-    let track = test_track::build(test_track::DRY_MU);
-    let model = track.source.load().context("loading the test track")?;
-    let mut sim = Simulation::new(model, track.road_mu)?;
-    let start = track.lane.point_at(0.0);
-    sim.place_ego(start[0], start[1], 0.0);
+fn parse_pose(text: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<f64> = text
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("expected x,y,yaw_deg: {e}"))?;
+    match parts.as_slice() {
+        [x, y, yaw] if parts.iter().all(|v| v.is_finite()) => Ok([*x, *y, *yaw]),
+        _ => Err("expected three finite numbers x,y,yaw_deg".into()),
+    }
+}
+
+fn render_snapshot(
+    out: PathBuf,
+    town: Option<&str>,
+    at: Option<[f64; 3]>,
+    atmosphere: rco::world::atmosphere::Atmosphere,
+    render: RenderConfig,
+) -> anyhow::Result<()> {
+    let mut sim = match town {
+        None => {
+            let track = test_track::build(test_track::DRY_MU);
+            let model = track.source.load().context("loading the test track")?;
+            let mut sim = Simulation::new(model, track.road_mu)?;
+            let start = track.lane.point_at(0.0);
+            let pose = at.unwrap_or([start[0], start[1], 0.0]);
+            sim.place_ego(pose[0], pose[1], pose[2].to_radians());
+            sim
+        }
+        Some(name) => {
+            let town = rco::town::Town::load(name)?;
+            let model = town
+                .compile(&atmosphere, rco::town::ActorPool::default(), 0)
+                .load()
+                .context("loading the town")?;
+            let mut sim = Simulation::new(model, atmosphere.road_mu)?;
+            let pose = match at {
+                Some(p) => p,
+                None => {
+                    let lane = town
+                        .network
+                        .lanes
+                        .first()
+                        .context("the town has no lanes")?;
+                    let p = lane.path.point_at(5.0);
+                    let q = lane.path.point_at(6.0);
+                    [p[0], p[1], (q[1] - p[1]).atan2(q[0] - p[0]).to_degrees()]
+                }
+            };
+            sim.place_ego(pose[0], pose[1], pose[2].to_radians());
+            sim
+        }
+    };
     let images = rco::episode::write_camera_images(&mut sim, render, &out)
         .context("rendering the cameras")?;
     let objects_path = out.join("objects.json");
@@ -258,11 +345,19 @@ fn bench(physics_seconds: f64, frames: u32, json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn export(town: &str, out: &std::path::Path) -> anyhow::Result<()> {
+fn export(
+    town: &str,
+    out: &std::path::Path,
+    atmosphere: rco::world::atmosphere::Atmosphere,
+) -> anyhow::Result<()> {
     let source = match town {
         "test_track" => test_track::build(test_track::DRY_MU).source,
         "proving_ground" => rco::dynamics::proving_ground(),
-        other => anyhow::bail!("unknown town {other:?} (known: test_track, proving_ground)"),
+        other => {
+            let town = rco::town::Town::load(other)
+                .map_err(|e| anyhow::anyhow!("unknown town {other:?}: {e}"))?;
+            town.compile(&atmosphere, rco::town::ActorPool::default(), 0)
+        }
     };
     source
         .write_to(out)

@@ -48,6 +48,30 @@ impl TriMesh {
         }
     }
 
+    /// A closed slab over a convex polygon (counter-clockwise seen from above).
+    pub fn add_polygon_slab(&mut self, outline: &[[f64; 2]], bottom_z: f64, top_z: f64) {
+        let n = outline.len();
+        if n < 3 {
+            return;
+        }
+        let base = self.vertices.len() as u32;
+        for z in [bottom_z, top_z] {
+            for c in outline {
+                self.vertices.push([c[0], c[1], z]);
+            }
+        }
+        let (b, t) = (base, base + n as u32);
+        for i in 1..n as u32 - 1 {
+            self.faces.push([t, t + i, t + i + 1]);
+            self.faces.push([b, b + i + 1, b + i]);
+        }
+        for i in 0..n as u32 {
+            let j = (i + 1) % n as u32;
+            self.faces
+                .extend([[b + i, b + j, t + j], [b + i, t + j, t + i]]);
+        }
+    }
+
     /// A slab along the segment `a`→`b`, `half_width` to each side, extended by `overlap`
     /// at both ends so consecutive segments meet without gaps.
     pub fn add_strip(

@@ -1,5 +1,6 @@
 //! Worlds the ego car drives in, and the object classes of their bodies and geoms.
 
+pub mod atmosphere;
 pub mod classes;
 pub mod mesh;
 pub mod test_track;
