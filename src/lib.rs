@@ -18,6 +18,7 @@ pub mod episode;
 pub mod render;
 pub mod sim;
 pub mod town;
+pub mod traffic;
 pub mod vehicle;
 pub mod world;
 

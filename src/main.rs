@@ -99,6 +99,21 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a town's traffic with the ego parked away; count actor collisions and time the updates.
+    BenchTraffic {
+        /// Town.
+        #[arg(long, default_value = "downtown")]
+        town: String,
+        /// Density.
+        #[arg(long, value_enum, default_value_t = rco::traffic::Density::High)]
+        density: rco::traffic::Density,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Simulated seconds.
+        #[arg(long, default_value_t = 60.0)]
+        seconds: f64,
+    },
     /// Write a world's MJCF (with the files it includes beside it) for stock MuJoCo tools.
     ExportMjcf {
         /// The world: a town (`downtown`, `suburb`, `arterial`, or a town .toml), `test_track` or `proving_ground`.
@@ -149,6 +164,16 @@ fn main() -> anyhow::Result<()> {
             frames,
             json,
         } => bench(physics_seconds, frames, json),
+        Command::BenchTraffic {
+            town,
+            density,
+            seed,
+            seconds,
+        } => {
+            let report = rco::traffic::soak::run(&town, density, seed, seconds)?;
+            println!("{}", serde_json::to_string_pretty(&report)?);
+            Ok(())
+        }
         Command::ExportMjcf {
             town,
             out,

@@ -3,8 +3,6 @@
 //! MuJoCo, and checks the state stayed finite. Same model, seed and controls give a
 //! bit-identical state, which [`Simulation::state_digest`] fingerprints.
 
-use std::sync::Arc;
-
 use mujoco_rs::prelude::*;
 use sha2::{Digest, Sha256};
 
@@ -34,7 +32,7 @@ pub enum SimError {
 
 /// One simulated world with the ego sedan.
 pub struct Simulation {
-    data: MjData<Arc<MjModel>>,
+    data: MjData<Box<MjModel>>,
     ego: EgoHandles,
     tyres: TyreModel,
     road_mu: f64,
@@ -60,8 +58,7 @@ impl Simulation {
     pub fn new(model: MjModel, road_mu: f64) -> Result<Self, SimError> {
         let ego = EgoHandles::find(&model)?;
         let params = SedanParams::from_model(&model)?;
-        let model = Arc::new(model);
-        let mut data = MjData::new(model);
+        let mut data = MjData::new(Box::new(model));
         data.forward();
         let mut sim = Self {
             data,
@@ -80,19 +77,40 @@ impl Simulation {
         self.data.model()
     }
 
-    /// The shared model handle.
-    pub fn model_arc(&self) -> Arc<MjModel> {
-        self.data.model_clone()
-    }
-
     /// The MuJoCo data (state) of the world.
-    pub fn data(&self) -> &MjData<Arc<MjModel>> {
+    pub fn data(&self) -> &MjData<Box<MjModel>> {
         &self.data
     }
 
     /// Mutable MuJoCo data, for the renderer's scene update.
-    pub fn data_mut(&mut self) -> &mut MjData<Arc<MjModel>> {
+    pub fn data_mut(&mut self) -> &mut MjData<Box<MjModel>> {
         &mut self.data
+    }
+
+    /// Sets the rendering material of a geom (traffic-light lamps). Returns false, changing
+    /// nothing, when either id is out of range.
+    pub fn set_geom_material(&mut self, geom: usize, material: usize) -> bool {
+        let model = self.data.model();
+        if geom >= model.ngeom() as usize || material >= model.nmat() as usize {
+            return false;
+        }
+        // SAFETY: both ids are in range, so the renderer's indexed reads stay in bounds; the
+        // material id is a rendering-only field that the physics does not read.
+        unsafe {
+            self.data.model_mut().geom_matid_mut()[geom] = material as i32;
+        }
+        true
+    }
+
+    /// Places mocap body `mocap` at (`x_m`, `y_m`, `z_m`) with heading `yaw_rad`.
+    pub fn set_mocap_pose(&mut self, mocap: usize, x_m: f64, y_m: f64, z_m: f64, yaw_rad: f64) {
+        let (s, c) = (yaw_rad / 2.0).sin_cos();
+        if let Some(p) = self.data.mocap_pos_mut().get_mut(mocap) {
+            *p = [x_m, y_m, z_m];
+        }
+        if let Some(q) = self.data.mocap_quat_mut().get_mut(mocap) {
+            *q = [c, 0.0, 0.0, s];
+        }
     }
 
     /// The ego car's handles.

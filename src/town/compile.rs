@@ -9,7 +9,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::network::{
-    BIKE_LANE_M, CROSSWALK_M, LaneKind, Network, STOP_LINE_BACK_M, lane_offset_m, v2,
+    BIKE_LANE_M, CROSSWALK_M, LaneKind, Network, STOP_LINE_BACK_M, lane_offset_m, sidewalk_corner,
+    v2,
 };
 use super::scenery::Scenery;
 use crate::sim::mjcf::{MjcfSource, SEDAN_INCLUDE_PATH};
@@ -278,7 +279,7 @@ pub fn compile(
         }
     }
     // Junction areas and sidewalk corners.
-    for n in &net.nodes {
+    for (ni, n) in net.nodes.iter().enumerate() {
         if n.arms.len() < 2 {
             continue;
         }
@@ -308,15 +309,20 @@ pub fn compile(
             v2::add(c, v2::add(v2::scale(d0, h), v2::scale(d1, h))),
             v2::add(c, v2::add(v2::scale(d0, -h), v2::scale(d1, h))),
         ];
-        if n.arms.len() >= 3 {
-            road.add_polygon_slab(&sq, -0.03, 0.0);
-        }
-        // Corner pads between angularly adjacent arms.
+        road.add_polygon_slab(&sq, -0.03, 0.0);
+        // Corner pads between angularly adjacent arms; an outside corner gets a walkway
+        // around the junction square instead.
         for i in 0..n.arms.len() {
             let (ra, ua) = n.arms[i];
             let (rb, ub) = n.arms[(i + 1) % n.arms.len()];
             let (a, b) = (&net.roads[ra], &net.roads[rb]);
-            if a.spec.sidewalk_m <= 0.0 || b.spec.sidewalk_m <= 0.0 || n.arms.len() == 1 {
+            let Some((pa, pb, outer)) = sidewalk_corner(net, ni, i) else {
+                continue;
+            };
+            if let Some(x) = outer {
+                let w = a.spec.sidewalk_m.min(b.spec.sidewalk_m);
+                sidewalk.add_strip(pa, x, w / 2.0, -0.03, 0.15, w / 2.0);
+                sidewalk.add_strip(x, pb, w / 2.0, -0.03, 0.15, w / 2.0);
                 continue;
             }
             // Left of arm a (toward arm b, counter-clockwise) and right of arm b.

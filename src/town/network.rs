@@ -168,6 +168,8 @@ pub struct Lane {
     pub stop_line_s_m: Option<f64>,
     /// Connectors this one conflicts with (crossing or merging), connectors only.
     pub conflicts: Vec<usize>,
+    /// Crosswalks over this lane: (crosswalk, arc length of its near edge on the lane).
+    pub crosswalks: Vec<(usize, f64)>,
 }
 
 /// A signalised junction's plan: approaches grouped into phases that run in turn.
@@ -222,6 +224,22 @@ impl SignalPlan {
     }
 }
 
+impl SignalPlan {
+    /// Seconds until the approach next turns green (0 while green).
+    pub fn time_until_green_s(&self, approach: usize, t_s: f64) -> f64 {
+        let slot = self.timing.green_s + self.timing.yellow_s + self.timing.all_red_s;
+        let cycle = self.cycle_s();
+        let t = (t_s + self.timing.offset_s).rem_euclid(cycle);
+        let start = self.phase_of[approach] as f64 * slot;
+        let end_green = start + self.timing.green_s;
+        if t >= start && t < end_green {
+            0.0
+        } else {
+            (start - t).rem_euclid(cycle)
+        }
+    }
+}
+
 /// A stop sign on one approach.
 #[derive(Debug, Clone)]
 pub struct StopSign {
@@ -266,6 +284,57 @@ pub struct Network {
     pub crosswalks: Vec<Crosswalk>,
     /// Lane width (m).
     pub lane_width_m: f64,
+}
+
+/// A sidewalk corner: the two sidewalk centre points and, for an outside corner, where the
+/// sidewalks meet behind the junction.
+pub type SidewalkCorner = ([f64; 2], [f64; 2], Option<[f64; 2]>);
+
+/// The counter-clockwise angle from direction `a` to direction `b`, in 0..2π.
+pub fn ccw_angle(a: [f64; 2], b: [f64; 2]) -> f64 {
+    v2::cross(a, b)
+        .atan2(v2::dot(a, b))
+        .rem_euclid(std::f64::consts::TAU)
+}
+
+/// The sidewalk corner between arm `a` (its left side) and the next arm counter-clockwise
+/// `b` (its right side) at a node: the two sidewalk centre points at the junction's edge and,
+/// for an outside corner (more than 180°), the point where the two sidewalks meet behind it.
+pub fn sidewalk_corner(
+    net: &Network,
+    node: usize,
+    i: usize,
+) -> Option<SidewalkCorner> {
+    let n = &net.nodes[node];
+    if n.arms.len() < 2 {
+        return None;
+    }
+    let (ra, ua) = n.arms[i];
+    let (rb, ub) = n.arms[(i + 1) % n.arms.len()];
+    let (a, b) = (&net.roads[ra], &net.roads[rb]);
+    if a.spec.sidewalk_m <= 0.0 || b.spec.sidewalk_m <= 0.0 {
+        return None;
+    }
+    let la = [-ua[1], ua[0]];
+    let pa = v2::add(
+        v2::add(n.spec.at, v2::scale(ua, n.radius_m)),
+        v2::scale(la, a.half_width_m + a.spec.sidewalk_m / 2.0),
+    );
+    let pb = v2::add(
+        v2::add(n.spec.at, v2::scale(ub, n.radius_m)),
+        v2::scale(v2::right(ub), b.half_width_m + b.spec.sidewalk_m / 2.0),
+    );
+    if ccw_angle(ua, ub) <= std::f64::consts::PI {
+        return Some((pa, pb, None));
+    }
+    let denom = v2::cross(ua, ub);
+    let outer = if denom.abs() < 1e-6 {
+        None
+    } else {
+        let t = v2::cross(v2::sub(pb, pa), ub) / denom;
+        Some(v2::add(pa, v2::scale(ua, t)))
+    };
+    Some((pa, pb, outer))
 }
 
 /// Offset of a lane's centre to the right of the road centre line (m).
@@ -375,7 +444,25 @@ impl Network {
         net.build_connectors();
         net.build_conflicts();
         net.build_crosswalks();
+        net.index_crosswalks();
         net
+    }
+
+    fn index_crosswalks(&mut self) {
+        for l in &mut self.lanes {
+            let Some(r) = l.road else { continue };
+            for (ci, cw) in self.crosswalks.iter().enumerate() {
+                if cw.road != r {
+                    continue;
+                }
+                if let Some(p) = l.path.project(cw.centre)
+                    && p.lateral_m.abs() <= cw.half_length_m + 0.5
+                {
+                    l.crosswalks
+                        .push((ci, (p.s_m - CROSSWALK_M / 2.0).max(0.0)));
+                }
+            }
+        }
     }
 
     fn build_control(&mut self) {
@@ -522,6 +609,7 @@ impl Network {
                         end_control: control,
                         stop_line_s_m,
                         conflicts: vec![],
+                        crosswalks: vec![],
                     });
                 }
                 // Neighbours among the driving lanes.
@@ -612,6 +700,22 @@ impl Network {
                             .collect()
                     };
                     let (di, dout_l) = (driving(in_lanes), driving(out_lanes));
+                    // A bend (two roads, no junction) or a dead end's turnaround: every lane
+                    // continues, whatever the turn.
+                    if self.nodes[ni].arms.len() <= 2 {
+                        for (i, &l) in di.iter().enumerate() {
+                            if let Some(&o) = dout_l.get(i.min(dout_l.len().saturating_sub(1))) {
+                                new.push((l, o, turn));
+                            }
+                        }
+                        if let (Some(&b), Some(&o)) = (
+                            bikes(in_lanes).first(),
+                            bikes(out_lanes).first().or(dout_l.first()),
+                        ) {
+                            new.push((b, o, turn));
+                        }
+                        continue;
+                    }
                     match turn {
                         Turn::Straight => {
                             for (i, &l) in di.iter().enumerate() {
@@ -699,6 +803,7 @@ impl Network {
                     end_control: EndControl::None,
                     stop_line_s_m: None,
                     conflicts: vec![],
+                    crosswalks: vec![],
                 });
                 self.lanes[from].successors.push(id);
                 self.lanes[to].predecessors.push(id);

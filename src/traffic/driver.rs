@@ -1,0 +1,382 @@
+//! NPC vehicles and bicycles: they follow the lane graph (random turns at junctions, seeded),
+//! keep their distance with the intelligent driver model (IDM), stop at red and yellow
+//! lights, make full stops at stop signs, and enter a junction only when no conflicting
+//! connector is occupied and their exit has room (a reservation), which keeps junctions
+//! collision-free.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::town::network::{EndControl, LaneKind, LightState, Network};
+
+/// IDM parameters.
+#[derive(Debug, Clone, Copy)]
+pub struct Idm {
+    /// Desired time gap (s).
+    pub time_gap_s: f64,
+    /// Maximum acceleration (m/s²).
+    pub accel_mps2: f64,
+    /// Comfortable deceleration (m/s²).
+    pub decel_mps2: f64,
+    /// Standstill gap (m).
+    pub min_gap_m: f64,
+    /// Share of the speed limit the driver aims for.
+    pub speed_factor: f64,
+}
+
+impl Idm {
+    /// IDM acceleration at speed `v` toward `v0`, with an obstacle `gap` ahead moving at `v_lead`.
+    pub fn accel(&self, v: f64, v0: f64, gap: Option<(f64, f64)>) -> f64 {
+        let free = self.accel_mps2 * (1.0 - (v / v0.max(0.1)).powi(4));
+        let Some((gap, v_lead)) = gap else {
+            return free;
+        };
+        let dv = v - v_lead;
+        let s_star = self.min_gap_m
+            + (v * self.time_gap_s + v * dv / (2.0 * (self.accel_mps2 * self.decel_mps2).sqrt()))
+                .max(0.0);
+        let gap = gap.max(0.05);
+        free - self.accel_mps2 * (s_star / gap).powi(2)
+    }
+}
+
+/// What a driver is doing about the stop sign at the end of its lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StopProgress {
+    /// Not there yet.
+    Approaching,
+    /// Standing at the line since `since_s`.
+    Waiting {
+        /// When it stopped.
+        since_s: f64,
+    },
+    /// Has stopped; may go when the junction is clear.
+    Done,
+}
+
+/// One NPC driver (a car or a bicycle).
+#[derive(Debug, Clone)]
+pub struct Driver {
+    /// Lanes ahead: the current lane first.
+    pub route: Vec<usize>,
+    /// Arc length on the current lane (m).
+    pub s_m: f64,
+    /// Speed (m/s).
+    pub speed_mps: f64,
+    /// Length (m).
+    pub length_m: f64,
+    /// Width (m).
+    pub width_m: f64,
+    /// A bicycle (rides bike lanes where there are any).
+    pub bicycle: bool,
+    /// IDM parameters.
+    pub idm: Idm,
+    /// Stop-sign progress for the current lane.
+    pub stop: StopProgress,
+    /// Connector reserved (entered or about to).
+    pub reservation: Option<usize>,
+    /// Fixed speed override (scripted slow leads), m/s.
+    pub speed_cap_mps: Option<f64>,
+    /// Acceleration chosen at the last decision (m/s²).
+    pub accel_mps2: f64,
+}
+
+/// Something on or near a driver's path.
+#[derive(Debug, Clone, Copy)]
+pub struct Obstacle {
+    /// Position.
+    pub at: [f64; 2],
+    /// Speed along its heading (m/s).
+    pub speed_mps: f64,
+    /// Heading (rad).
+    pub heading_rad: f64,
+    /// Radius of its footprint (m).
+    pub radius_m: f64,
+    /// Who it is (actor index or `usize::MAX` for the ego).
+    pub who: usize,
+}
+
+impl Driver {
+    /// The current lane.
+    pub fn lane(&self) -> usize {
+        self.route[0]
+    }
+
+    /// Extends the route so it covers at least `ahead_m` past the current position.
+    pub fn extend_route(&mut self, net: &Network, ahead_m: f64, rng: &mut ChaCha8Rng) {
+        let mut covered = net.lanes[self.lane()].path.length_m() - self.s_m;
+        for &l in &self.route[1..] {
+            covered += net.lanes[l].path.length_m();
+        }
+        while covered < ahead_m {
+            let Some(&last) = self.route.last() else {
+                return;
+            };
+            let succ = &net.lanes[last].successors;
+            if succ.is_empty() {
+                return;
+            }
+            // Bicycles prefer bike lanes; cars never take them.
+            let allowed: Vec<usize> = succ
+                .iter()
+                .copied()
+                .filter(|&l| {
+                    let next = &net.lanes[l];
+                    let target = next
+                        .successors
+                        .first()
+                        .map_or(next.kind, |&t| net.lanes[t].kind);
+                    !matches!((self.bicycle, next.kind, target), (false, LaneKind::Bike, _) | (false, LaneKind::Connector, LaneKind::Bike))
+                })
+                .collect();
+            let pick_from = if allowed.is_empty() {
+                succ.clone()
+            } else {
+                allowed
+            };
+            let bike_first: Vec<usize> = pick_from
+                .iter()
+                .copied()
+                .filter(|&l| {
+                    let next = &net.lanes[l];
+                    next.kind == LaneKind::Bike
+                        || next
+                            .successors
+                            .first()
+                            .is_some_and(|&t| net.lanes[t].kind == LaneKind::Bike)
+                })
+                .collect();
+            let options = if self.bicycle && !bike_first.is_empty() {
+                bike_first
+            } else {
+                pick_from
+            };
+            let next = options[rng.random_range(0..options.len())];
+            covered += net.lanes[next].path.length_m();
+            self.route.push(next);
+        }
+    }
+
+    /// Position and heading.
+    pub fn pose(&self, net: &Network) -> ([f64; 2], f64) {
+        let path = &net.lanes[self.lane()].path;
+        let p = path.point_at(self.s_m);
+        let q = path.point_at(self.s_m + 0.5);
+        let h = if (q[0] - p[0]).abs() + (q[1] - p[1]).abs() > 1e-6 {
+            (q[1] - p[1]).atan2(q[0] - p[0])
+        } else {
+            let r = path.point_at(self.s_m - 0.5);
+            (p[1] - r[1]).atan2(p[0] - r[0])
+        };
+        (p, h)
+    }
+
+    /// Points ahead along the route every `step_m` up to `ahead_m`, with their distance.
+    pub fn path_ahead(&self, net: &Network, ahead_m: f64, step_m: f64) -> Vec<(f64, [f64; 2])> {
+        let mut out = Vec::new();
+        let mut offset = -self.s_m;
+        let mut d = step_m;
+        for &l in &self.route {
+            let len = net.lanes[l].path.length_m();
+            while d <= ahead_m && d - offset <= len + 1e-9 {
+                out.push((d, net.lanes[l].path.point_at(d - offset)));
+                d += step_m;
+            }
+            offset += len;
+            if d > ahead_m {
+                break;
+            }
+        }
+        out
+    }
+
+    /// Distance from the driver to the end of route lane `k` (m).
+    pub fn distance_to_end_of(&self, net: &Network, k: usize) -> f64 {
+        let mut d = -self.s_m;
+        for &l in &self.route[..=k.min(self.route.len() - 1)] {
+            d += net.lanes[l].path.length_m();
+        }
+        d
+    }
+}
+
+/// What the world tells a driver about signals and occupancy.
+pub trait TrafficView {
+    /// State of a signal approach.
+    fn light(&self, signal: usize, approach: usize) -> LightState;
+    /// Whether connector `lane` may be reserved by `who` (no conflicting connector occupied or
+    /// reserved by someone else).
+    fn junction_free(&self, lane: usize, who: usize) -> bool;
+    /// Whether a pedestrian is on crosswalk `crosswalk`.
+    fn crosswalk_busy(&self, crosswalk: usize) -> bool;
+}
+
+/// The gap (distance, speed) to the nearest obstacle on the path ahead, if any.
+pub fn nearest_on_path(
+    driver: &Driver,
+    path: &[(f64, [f64; 2])],
+    obstacles: &[Obstacle],
+    me: usize,
+    my_heading: f64,
+) -> Option<(f64, f64)> {
+    let reach = path.last().map_or(0.0, |p| p.0) + 5.0;
+    let &(_, first) = path.first()?;
+    let mut best: Option<(f64, f64)> = None;
+    for o in obstacles {
+        if o.who == me {
+            continue;
+        }
+        if (o.at[0] - first[0]).abs() > reach || (o.at[1] - first[1]).abs() > reach {
+            continue;
+        }
+        let lateral = driver.width_m / 2.0 + o.radius_m + 0.3;
+        for &(d, p) in path {
+            let dist = ((o.at[0] - p[0]).powi(2) + (o.at[1] - p[1]).powi(2)).sqrt();
+            if dist < lateral {
+                let gap = d - driver.length_m / 2.0 - o.radius_m;
+                let along = o.speed_mps * (o.heading_rad - my_heading).cos();
+                if best.is_none_or(|b| gap < b.0) {
+                    best = Some((gap, along.max(0.0)));
+                }
+                break;
+            }
+        }
+    }
+    best
+}
+
+/// One decision for a driver: route, reservations, stop-sign progress and acceleration.
+pub fn decide(
+    driver: &mut Driver,
+    me: usize,
+    net: &Network,
+    view: &dyn TrafficView,
+    obstacles: &[Obstacle],
+    t_s: f64,
+    rng: &mut ChaCha8Rng,
+) {
+    driver.extend_route(net, 90.0, rng);
+    let (_, heading) = driver.pose(net);
+    let lane = &net.lanes[driver.lane()];
+    let v0 = driver
+        .speed_cap_mps
+        .unwrap_or(lane.speed_limit_mps * driver.idm.speed_factor);
+    let path = driver.path_ahead(net, 60.0, 1.5);
+    let mut gap = nearest_on_path(driver, &path, obstacles, me, heading);
+    let mut consider = |g: f64| {
+        if gap.is_none_or(|(d, _)| g < d) {
+            gap = Some((g, 0.0));
+        }
+    };
+    let v = driver.speed_mps;
+    // Yield to pedestrians on crosswalks ahead: wait before the crosswalk.
+    let mut offset = -driver.s_m;
+    for &l in &driver.route {
+        for &(cw, s_near) in &net.lanes[l].crosswalks {
+            let d = offset + s_near;
+            if d > -1.0 && d < 45.0 && view.crosswalk_busy(cw) {
+                consider(d - driver.length_m / 2.0 + driver.idm.min_gap_m - 0.5);
+            }
+        }
+        offset += net.lanes[l].path.length_m();
+        if offset > 45.0 {
+            break;
+        }
+    }
+    // Controls at the end of the lanes ahead, and junction entry.
+    for k in 0..driver.route.len().saturating_sub(1) {
+        let l = &net.lanes[driver.route[k]];
+        if l.kind == LaneKind::Connector {
+            continue;
+        }
+        let to_end = driver.distance_to_end_of(net, k);
+        if to_end > 60.0 {
+            break;
+        }
+        let stop_line = to_end - (l.path.length_m() - l.stop_line_s_m.unwrap_or(l.path.length_m()));
+        let stop_gap = stop_line - driver.length_m / 2.0;
+        let mut blocked = false;
+        match l.end_control {
+            EndControl::Signal { signal, approach } => match view.light(signal, approach) {
+                LightState::Red => blocked = true,
+                LightState::Yellow => blocked = stop_gap > v * v / (2.0 * 3.5),
+                LightState::Green => {}
+            },
+            EndControl::Stop { .. } if k == 0 => match driver.stop {
+                StopProgress::Approaching => {
+                    if stop_gap < 1.0 && v < 0.15 {
+                        driver.stop = StopProgress::Waiting { since_s: t_s };
+                    }
+                    blocked = true;
+                }
+                StopProgress::Waiting { since_s } => {
+                    if t_s - since_s >= 1.0 {
+                        driver.stop = StopProgress::Done;
+                    }
+                    blocked = true;
+                }
+                StopProgress::Done => {}
+            },
+            EndControl::Stop { .. } => blocked = true,
+            EndControl::None => {}
+        }
+        // The junction connector after this lane needs a reservation.
+        let connector = driver.route[k + 1];
+        if !blocked
+            && net.lanes[connector].kind == LaneKind::Connector
+            && driver.reservation != Some(connector)
+        {
+            let near = to_end < v * v / (2.0 * driver.idm.decel_mps2) + 8.0;
+            if near {
+                if view.junction_free(connector, me) {
+                    driver.reservation = Some(connector);
+                } else {
+                    blocked = true;
+                }
+            }
+        }
+        if blocked {
+            // A line is a virtual obstacle the standstill gap beyond it, so the car stops on it.
+            let at = if l.stop_line_s_m.is_some() {
+                stop_gap
+            } else {
+                to_end - driver.length_m / 2.0
+            };
+            consider(at + driver.idm.min_gap_m - 0.3);
+            break;
+        }
+        if net.lanes[connector].kind == LaneKind::Connector && driver.reservation != Some(connector)
+        {
+            // Not yet reserved and not yet near: look no further than this junction.
+            break;
+        }
+    }
+    driver.accel_mps2 = driver
+        .idm
+        .accel(v, v0, gap)
+        .clamp(-8.0, driver.idm.accel_mps2);
+}
+
+/// Moves a driver for `dt_s` at its chosen acceleration.
+pub fn integrate(driver: &mut Driver, net: &Network, dt_s: f64) {
+    driver.speed_mps = (driver.speed_mps + driver.accel_mps2 * dt_s).max(0.0);
+    advance(driver, net, driver.speed_mps * dt_s);
+}
+
+/// Moves a driver `ds` along its route, switching lanes at their ends.
+pub fn advance(driver: &mut Driver, net: &Network, ds: f64) {
+    driver.s_m += ds;
+    while driver.route.len() > 1 && driver.s_m > net.lanes[driver.lane()].path.length_m() {
+        driver.s_m -= net.lanes[driver.lane()].path.length_m();
+        let left = driver.route.remove(0);
+        if net.lanes[left].kind == LaneKind::Connector && driver.reservation == Some(left) {
+            driver.reservation = None;
+        }
+        driver.stop = StopProgress::Approaching;
+    }
+    let len = net.lanes[driver.lane()].path.length_m();
+    if driver.route.len() == 1 && driver.s_m > len {
+        driver.s_m = len;
+        driver.speed_mps = 0.0;
+    }
+}
