@@ -16,6 +16,7 @@ pub mod control;
 pub mod dynamics;
 pub mod episode;
 pub mod render;
+pub mod route;
 pub mod sim;
 pub mod town;
 pub mod traffic;

@@ -114,6 +114,12 @@ enum Command {
         #[arg(long, default_value_t = 60.0)]
         seconds: f64,
     },
+    /// List the routes (all built in, validated against their towns).
+    Routes {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Write a world's MJCF (with the files it includes beside it) for stock MuJoCo tools.
     ExportMjcf {
         /// The world: a town (`downtown`, `suburb`, `arterial`, or a town .toml), `test_track` or `proving_ground`.
@@ -164,6 +170,7 @@ fn main() -> anyhow::Result<()> {
             frames,
             json,
         } => bench(physics_seconds, frames, json),
+        Command::Routes { json } => routes(json),
         Command::BenchTraffic {
             town,
             density,
@@ -365,6 +372,30 @@ fn bench(physics_seconds: f64, frames: u32, json: bool) -> anyhow::Result<()> {
             r.height,
             r.three_camera_frames_per_s,
             r.real_time_ratio_at_10hz
+        );
+    }
+    Ok(())
+}
+
+fn routes(json: bool) -> anyhow::Result<()> {
+    let routes = rco::route::builtin_routes()?;
+    let summaries: Vec<rco::route::RouteSummary> =
+        routes.iter().map(|(r, _)| r.summary()).collect();
+    if json {
+        println!("{}", serde_json::to_string_pretty(&summaries)?);
+        return Ok(());
+    }
+    for s in &summaries {
+        let kinds: Vec<&str> = s.scenarios.iter().map(|k| k.label()).collect();
+        println!(
+            "{:12} {:9} {:6.0} m  {:9} {:8} {:6}  {}",
+            s.id,
+            s.town,
+            s.length_m,
+            s.weather.label(),
+            s.daylight.label(),
+            format!("{:?}", s.density).to_lowercase(),
+            kinds.join(", ")
         );
     }
     Ok(())

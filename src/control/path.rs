@@ -52,8 +52,18 @@ impl LanePath {
 
     /// Projects `p` onto the path (nearest segment).
     pub fn project(&self, p: [f64; 2]) -> Option<Projection> {
+        self.project_between(p, 0.0, f64::INFINITY)
+    }
+
+    /// Projects `p` onto the part of the path between arc lengths `from_s_m` and `to_s_m`:
+    /// progress tracking on a route that passes the same place twice (a U-turn) searches a
+    /// window around the last known position.
+    pub fn project_between(&self, p: [f64; 2], from_s_m: f64, to_s_m: f64) -> Option<Projection> {
         let mut best: Option<(f64, Projection)> = None;
         for i in 0..self.points.len().saturating_sub(1) {
+            if self.s[i + 1] < from_s_m || self.s[i] > to_s_m {
+                continue;
+            }
             let a = self.points[i];
             let b = self.points[i + 1];
             let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
@@ -67,12 +77,15 @@ impl LanePath {
             let d2 = (p[0] - fx).powi(2) + (p[1] - fy).powi(2);
             if best.as_ref().is_none_or(|(bd, _)| d2 < *bd) {
                 let len = len2.sqrt();
-                let cross = (dx * (p[1] - a[1]) - dy * (p[0] - a[0])) / len;
+                // Signed distance to the foot point (left positive): beyond a segment's end
+                // this is the distance to the end, not to the extended line.
+                let cross = dx * (p[1] - a[1]) - dy * (p[0] - a[0]);
+                let lateral = d2.sqrt().copysign(if cross == 0.0 { 1.0 } else { cross });
                 best = Some((
                     d2,
                     Projection {
                         s_m: self.s[i] + t * len,
-                        lateral_m: cross,
+                        lateral_m: lateral,
                         heading_rad: dy.atan2(dx),
                     },
                 ));
@@ -120,6 +133,9 @@ mod tests {
         assert!((p.lateral_m - 1.5).abs() < 1e-12);
         assert_eq!(path.point_at(15.0), [15.0, 0.0]);
         assert_eq!(path.point_at(99.0), [20.0, 0.0]);
+        // Beyond the end, the lateral distance is the distance to the end point.
+        let beyond = path.project([23.0, 4.0]).unwrap();
+        assert!((beyond.lateral_m - 5.0).abs() < 1e-12 && (beyond.s_m - 20.0).abs() < 1e-12);
     }
 
     #[test]

@@ -300,11 +300,7 @@ pub fn ccw_angle(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// The sidewalk corner between arm `a` (its left side) and the next arm counter-clockwise
 /// `b` (its right side) at a node: the two sidewalk centre points at the junction's edge and,
 /// for an outside corner (more than 180°), the point where the two sidewalks meet behind it.
-pub fn sidewalk_corner(
-    net: &Network,
-    node: usize,
-    i: usize,
-) -> Option<SidewalkCorner> {
+pub fn sidewalk_corner(net: &Network, node: usize, i: usize) -> Option<SidewalkCorner> {
     let n = &net.nodes[node];
     if n.arms.len() < 2 {
         return None;

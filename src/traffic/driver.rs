@@ -126,7 +126,10 @@ impl Driver {
                         .successors
                         .first()
                         .map_or(next.kind, |&t| net.lanes[t].kind);
-                    !matches!((self.bicycle, next.kind, target), (false, LaneKind::Bike, _) | (false, LaneKind::Connector, LaneKind::Bike))
+                    !matches!(
+                        (self.bicycle, next.kind, target),
+                        (false, LaneKind::Bike, _) | (false, LaneKind::Connector, LaneKind::Bike)
+                    )
                 })
                 .collect();
             let pick_from = if allowed.is_empty() {

@@ -1,0 +1,341 @@
+//! Routes: the files of `worlds/routes/`, validated against their town's lane graph and
+//! planned into a centre line with its junctions, weather, daylight, density and scenarios.
+
+pub mod plan;
+pub mod spec;
+
+use serde::Serialize;
+
+pub use plan::{RouteError, RouteJunction, RoutePlan};
+pub use spec::{Command, RouteSpec, ScenarioKind, ScenarioSpec, Waypoint};
+
+use crate::town::{EndControl, Town, TownSpecError};
+
+/// The routes that ship with rco, embedded so the binary runs from anywhere.
+pub const BUILTIN_ROUTES: [(&str, &str); 12] = [
+    (
+        "downtown_01",
+        include_str!("../../worlds/routes/downtown_01.toml"),
+    ),
+    (
+        "downtown_02",
+        include_str!("../../worlds/routes/downtown_02.toml"),
+    ),
+    (
+        "downtown_03",
+        include_str!("../../worlds/routes/downtown_03.toml"),
+    ),
+    (
+        "downtown_04",
+        include_str!("../../worlds/routes/downtown_04.toml"),
+    ),
+    (
+        "suburb_01",
+        include_str!("../../worlds/routes/suburb_01.toml"),
+    ),
+    (
+        "suburb_02",
+        include_str!("../../worlds/routes/suburb_02.toml"),
+    ),
+    (
+        "suburb_03",
+        include_str!("../../worlds/routes/suburb_03.toml"),
+    ),
+    (
+        "suburb_04",
+        include_str!("../../worlds/routes/suburb_04.toml"),
+    ),
+    (
+        "arterial_01",
+        include_str!("../../worlds/routes/arterial_01.toml"),
+    ),
+    (
+        "arterial_02",
+        include_str!("../../worlds/routes/arterial_02.toml"),
+    ),
+    (
+        "arterial_03",
+        include_str!("../../worlds/routes/arterial_03.toml"),
+    ),
+    (
+        "arterial_04",
+        include_str!("../../worlds/routes/arterial_04.toml"),
+    ),
+];
+
+/// Errors loading a route.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadRouteError {
+    /// The file could not be read.
+    #[error("reading route file {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The TOML is invalid or has unknown keys.
+    #[error("route file {path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// The route's town did not load.
+    #[error("route file {path}: {source}")]
+    Town {
+        /// The file.
+        path: String,
+        /// The town's error.
+        #[source]
+        source: TownSpecError,
+    },
+    /// The route does not fit its town.
+    #[error(transparent)]
+    Invalid(#[from] RouteError),
+    /// No such route.
+    #[error("no route {0:?} (built in: {1}; or give a path to a .toml file)")]
+    Unknown(String, String),
+}
+
+/// A loaded, validated route with its town.
+#[derive(Debug, Clone)]
+pub struct Route {
+    /// Where it came from.
+    pub origin: String,
+    /// The file.
+    pub spec: RouteSpec,
+    /// The plan.
+    pub plan: RoutePlan,
+}
+
+/// One line of `rco routes --json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RouteSummary {
+    /// Id.
+    pub id: String,
+    /// Town.
+    pub town: String,
+    /// Length (m).
+    pub length_m: f64,
+    /// Weather.
+    pub weather: crate::world::atmosphere::Weather,
+    /// Daylight.
+    pub daylight: crate::world::atmosphere::Daylight,
+    /// Density.
+    pub density: crate::traffic::Density,
+    /// Scenario kinds, in order.
+    pub scenarios: Vec<ScenarioKind>,
+    /// Junctions passed.
+    pub junctions: usize,
+    /// Description.
+    pub description: String,
+}
+
+impl Route {
+    /// Parses a route file's text and validates it on `town`.
+    ///
+    /// # Errors
+    /// [`LoadRouteError`] naming `origin` and, for geometry, the waypoint.
+    pub fn from_text(origin: &str, text: &str, town: &Town) -> Result<Self, LoadRouteError> {
+        let spec: RouteSpec = toml::from_str(text).map_err(|e| LoadRouteError::Parse {
+            path: origin.to_owned(),
+            message: e.to_string(),
+        })?;
+        if spec.town != town.name() {
+            return Err(RouteError {
+                path: origin.to_owned(),
+                place: "the route".into(),
+                message: format!(
+                    "names town {:?} but was given town {:?}",
+                    spec.town,
+                    town.name()
+                ),
+            }
+            .into());
+        }
+        let plan = plan::plan(&spec, origin, &town.network)?;
+        let route = Self {
+            origin: origin.to_owned(),
+            spec,
+            plan,
+        };
+        route.check_scenarios(town)?;
+        Ok(route)
+    }
+
+    /// The route file's text and origin for a built-in id or a `.toml` path.
+    ///
+    /// # Errors
+    /// [`LoadRouteError::Unknown`] or [`LoadRouteError::Io`].
+    pub fn source(id_or_path: &str) -> Result<(String, String), LoadRouteError> {
+        if let Some((id, text)) = BUILTIN_ROUTES.iter().find(|(i, _)| *i == id_or_path) {
+            return Ok((format!("worlds/routes/{id}.toml"), (*text).to_owned()));
+        }
+        if id_or_path.ends_with(".toml") {
+            let text =
+                std::fs::read_to_string(id_or_path).map_err(|source| LoadRouteError::Io {
+                    path: id_or_path.to_owned(),
+                    source,
+                })?;
+            return Ok((id_or_path.to_owned(), text));
+        }
+        let known: Vec<&str> = BUILTIN_ROUTES.iter().map(|(i, _)| *i).collect();
+        Err(LoadRouteError::Unknown(
+            id_or_path.to_owned(),
+            known.join(", "),
+        ))
+    }
+
+    /// Loads a route and its town.
+    ///
+    /// # Errors
+    /// [`LoadRouteError`].
+    pub fn load(id_or_path: &str) -> Result<(Self, Town), LoadRouteError> {
+        let (origin, text) = Self::source(id_or_path)?;
+        let town_name: String = toml::from_str::<toml::Table>(&text)
+            .ok()
+            .and_then(|t| t.get("town").and_then(|v| v.as_str().map(str::to_owned)))
+            .ok_or_else(|| LoadRouteError::Parse {
+                path: origin.clone(),
+                message: "missing `town`".into(),
+            })?;
+        let town = Town::load(&town_name).map_err(|source| LoadRouteError::Town {
+            path: origin.clone(),
+            source,
+        })?;
+        let route = Self::from_text(&origin, &text, &town)?;
+        Ok((route, town))
+    }
+
+    /// The first junction on the route at or after `s_m` that satisfies `pred`.
+    pub fn junction_after(
+        &self,
+        s_m: f64,
+        mut pred: impl FnMut(&RouteJunction) -> bool,
+    ) -> Option<RouteJunction> {
+        self.plan
+            .junctions
+            .iter()
+            .copied()
+            .find(|j| j.s_m >= s_m && pred(j))
+    }
+
+    /// Whether the route point at `s_m` lies on a road lane (not inside a junction).
+    pub fn on_road_lane(&self, s_m: f64, town: &Town) -> bool {
+        let k = self
+            .plan
+            .piece_s_m
+            .iter()
+            .rposition(|&s| s <= s_m)
+            .unwrap_or(0);
+        town.network.lanes[self.plan.pieces[k].lane].kind != crate::town::LaneKind::Connector
+    }
+
+    fn check_scenarios(&self, town: &Town) -> Result<(), RouteError> {
+        let net = &town.network;
+        for (k, sc) in self.spec.scenarios.iter().enumerate() {
+            let bad = |message: String| RouteError {
+                path: self.origin.clone(),
+                place: format!("scenario {k} ({})", sc.kind.label()),
+                message,
+            };
+            match sc.kind {
+                ScenarioKind::DynamicObjectCrossing | ScenarioKind::SlowLeadVehicle => {
+                    if !self.on_road_lane(sc.at_m, town)
+                        || !self.on_road_lane(sc.at_m + 6.0, town)
+                        || !self.on_road_lane((sc.at_m - 6.0).max(0.0), town)
+                    {
+                        return Err(bad(format!(
+                            "at_m = {} is inside a junction; move it onto a road",
+                            sc.at_m
+                        )));
+                    }
+                }
+                ScenarioKind::CyclistCrossing => {
+                    if self.junction_after(sc.at_m, |_| true).is_none() {
+                        return Err(bad(format!("no junction on the route after {} m", sc.at_m)));
+                    }
+                }
+                ScenarioKind::RedLight => {
+                    if self
+                        .junction_after(sc.at_m, |j| {
+                            matches!(
+                                net.lanes[j.incoming_lane].end_control,
+                                EndControl::Signal { .. }
+                            )
+                        })
+                        .is_none()
+                    {
+                        return Err(bad(format!(
+                            "no signalised junction on the route after {} m",
+                            sc.at_m
+                        )));
+                    }
+                }
+                ScenarioKind::StopCrossTraffic => {
+                    if self
+                        .junction_after(sc.at_m, |j| {
+                            net.stop_signs.iter().any(|s| s.node == j.node)
+                        })
+                        .is_none()
+                    {
+                        return Err(bad(format!(
+                            "no stop-controlled junction on the route after {} m",
+                            sc.at_m
+                        )));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The summary line of `rco routes`.
+    pub fn summary(&self) -> RouteSummary {
+        RouteSummary {
+            id: self.spec.id.clone(),
+            town: self.spec.town.clone(),
+            length_m: self.plan.length_m(),
+            weather: self.spec.weather,
+            daylight: self.spec.daylight,
+            density: self.spec.density,
+            scenarios: self.spec.scenarios.iter().map(|s| s.kind).collect(),
+            junctions: self.plan.junctions.len(),
+            description: self.spec.description.clone(),
+        }
+    }
+}
+
+/// Loads every built-in route, each with its town (towns are loaded once).
+///
+/// # Errors
+/// The first route that fails.
+pub fn builtin_routes() -> Result<Vec<(Route, std::sync::Arc<Town>)>, LoadRouteError> {
+    let mut towns: std::collections::BTreeMap<String, std::sync::Arc<Town>> = Default::default();
+    let mut out = Vec::new();
+    for (id, _) in BUILTIN_ROUTES {
+        let (origin, text) = Route::source(id)?;
+        let spec: RouteSpec = toml::from_str(&text).map_err(|e| LoadRouteError::Parse {
+            path: origin.clone(),
+            message: e.to_string(),
+        })?;
+        let town = match towns.get(&spec.town) {
+            Some(t) => t.clone(),
+            None => {
+                let t = std::sync::Arc::new(Town::load(&spec.town).map_err(|source| {
+                    LoadRouteError::Town {
+                        path: origin.clone(),
+                        source,
+                    }
+                })?);
+                towns.insert(spec.town.clone(), t.clone());
+                t
+            }
+        };
+        out.push((Route::from_text(&origin, &text, &town)?, town));
+    }
+    Ok(out)
+}

@@ -1,0 +1,102 @@
+//! The route file (`worlds/routes/<id>.toml`): the town, waypoints with the high-level
+//! command that reaches each one (`follow_lane`, `left`, `right`, `straight`), the weather and
+//! daylight, the traffic density, and the scenarios along the route. Unknown keys are errors.
+
+use serde::{Deserialize, Serialize};
+
+use crate::traffic::Density;
+use crate::world::atmosphere::{Daylight, Weather};
+
+/// A high-level navigation command, as CARLA's route files use them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Command {
+    /// Keep to the road; straight through any junction.
+    FollowLane,
+    /// Turn left at the (last) junction of the leg.
+    Left,
+    /// Turn right at the (last) junction of the leg.
+    Right,
+    /// Go straight at the (last) junction of the leg.
+    Straight,
+}
+
+/// A waypoint.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    /// Position (m), on a driving lane.
+    pub at: [f64; 2],
+    /// How the leg to this waypoint is driven (ignored on the first).
+    #[serde(default = "default_command")]
+    pub command: Command,
+}
+
+fn default_command() -> Command {
+    Command::FollowLane
+}
+
+/// Scenario kinds, in the spirit of CARLA's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScenarioKind {
+    /// A pedestrian steps out from behind a parked van into the ego's lane.
+    DynamicObjectCrossing,
+    /// A cyclist crosses the ego's path at a junction.
+    CyclistCrossing,
+    /// The ego's signal turns red as it approaches.
+    RedLight,
+    /// Cross traffic arrives at a stop-controlled junction with the ego.
+    StopCrossTraffic,
+    /// A slow vehicle drives ahead in the ego's lane.
+    SlowLeadVehicle,
+}
+
+impl ScenarioKind {
+    /// The snake-case name.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::DynamicObjectCrossing => "dynamic_object_crossing",
+            Self::CyclistCrossing => "cyclist_crossing",
+            Self::RedLight => "red_light",
+            Self::StopCrossTraffic => "stop_cross_traffic",
+            Self::SlowLeadVehicle => "slow_lead_vehicle",
+        }
+    }
+}
+
+/// A scenario on a route.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// Kind.
+    pub kind: ScenarioKind,
+    /// Distance along the route where it takes place (m): the crossing point, the junction
+    /// searched from there, or the lead vehicle's start.
+    pub at_m: f64,
+}
+
+/// A route file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RouteSpec {
+    /// Unique id (the file stem).
+    pub id: String,
+    /// Town name.
+    pub town: String,
+    /// One line on the route.
+    #[serde(default)]
+    pub description: String,
+    /// Weather.
+    pub weather: Weather,
+    /// Daylight.
+    pub daylight: Daylight,
+    /// Traffic density.
+    #[serde(default)]
+    pub density: Density,
+    /// Waypoints, at least two.
+    pub waypoints: Vec<Waypoint>,
+    /// Scenarios.
+    #[serde(default)]
+    pub scenarios: Vec<ScenarioSpec>,
+}
