@@ -12,6 +12,10 @@
   in <custom> below. The actuator ctrlrange is a hard cap of 1.25 x the axle's static load
   times g, far above what the tyre model asks for, so MuJoCo itself bounds every force.
 
+  Collision bits: the shell has contype 1 (touches the world's static geoms) and conaffinity
+  3 (also touched by actors, whose geoms have contype 2 and conaffinity 0, so that actors
+  touch the ego but not each other or the scenery: MuJoCo then skips those pairs).
+
   This file is included by the worlds (MJCF <include>); it only declares names prefixed
   with "ego" or "sedan_".
 -->
@@ -53,9 +57,9 @@
 
       <!-- Collision shell: lower body and cabin (4.6 m long, front bumper at +2.03 m). -->
       <geom name="ego_body" type="box" size="2.3 0.925 0.34" pos="-0.27 0 0.50"
-            material="sedan_paint" contype="1" conaffinity="1" mass="0" friction="0.5 0.005 0.0001"/>
+            material="sedan_paint" contype="1" conaffinity="3" mass="0" friction="0.5 0.005 0.0001"/>
       <geom name="ego_cabin" type="box" size="1.25 0.82 0.30" pos="-0.45 0 1.15"
-            material="sedan_glass" contype="1" conaffinity="1" mass="0"/>
+            material="sedan_glass" contype="1" conaffinity="3" mass="0"/>
       <!-- Visual details (no collisions). -->
       <geom name="ego_roof" type="box" size="0.95 0.80 0.02" pos="-0.50 0 1.44"
             material="sedan_paint" contype="0" conaffinity="0" mass="0" group="1"/>

@@ -17,6 +17,7 @@ pub mod dynamics;
 pub mod episode;
 pub mod render;
 pub mod route;
+pub mod scenario;
 pub mod sim;
 pub mod town;
 pub mod traffic;

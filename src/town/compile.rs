@@ -448,12 +448,13 @@ pub fn compile(
             r#"    <body name="parked_vehicle_{i}" pos="{:.2} {:.2} 0" euler="0 0 {yaw:.4}">"#,
             p[0], p[1]
         );
-        car_geoms(&mut xml, &format!("parked_vehicle_{i}"), colour);
+        car_geoms(&mut xml, &format!("parked_vehicle_{i}"), colour, "");
         xml.push_str("    </body>\n");
     }
 
     // Traffic lights: a pole at the far-right corner of each approach, an arm over the lanes,
-    // a head of three lamps facing the approaching traffic.
+    // a head of three lamps facing the approaching traffic. Heads are 1.7 m tall with 0.48 m
+    // lamps, oversized so that the default 320×240 cameras resolve the lamps from the stop line.
     for (si, plan) in net.signals.iter().enumerate() {
         let n = &net.nodes[plan.node];
         for (ai, (ri, inbound)) in plan.approaches.iter().enumerate() {
@@ -472,12 +473,12 @@ pub fn compile(
             let _ = writeln!(
                 xml,
                 r#"    <body name="traffic_light_{si}_{ai}" pos="{:.2} {:.2} 0" euler="0 0 {yaw:.4}">
-      <geom name="traffic_light_{si}_{ai}_pole" type="cylinder" pos="0 0 2.9" size="0.12 2.9" material="metal_grey"/>
-      <geom name="traffic_light_{si}_{ai}_arm" type="box" pos="0 {:.2} 5.6" size="0.06 {:.2} 0.06" material="metal_grey" contype="0" conaffinity="0"/>
-      <geom name="traffic_light_{si}_{ai}_housing" type="box" pos="0 {:.2} 5.0" size="0.16 0.22 0.55" material="housing_black" contype="0" conaffinity="0"/>
-      <geom name="{red}" type="cylinder" pos="0.17 {:.2} 5.35" size="0.15 0.02" euler="0 1.5708 0" material="lamp_red_off" contype="0" conaffinity="0"/>
-      <geom name="{yel}" type="cylinder" pos="0.17 {:.2} 5.0" size="0.15 0.02" euler="0 1.5708 0" material="lamp_yellow_off" contype="0" conaffinity="0"/>
-      <geom name="{grn}" type="cylinder" pos="0.17 {:.2} 4.65" size="0.15 0.02" euler="0 1.5708 0" material="lamp_green_off" contype="0" conaffinity="0"/>
+      <geom name="traffic_light_{si}_{ai}_pole" type="cylinder" pos="0 0 3.0" size="0.12 3.0" material="metal_grey"/>
+      <geom name="traffic_light_{si}_{ai}_arm" type="box" pos="0 {:.2} 5.95" size="0.06 {:.2} 0.06" material="metal_grey" contype="0" conaffinity="0"/>
+      <geom name="traffic_light_{si}_{ai}_housing" type="box" pos="0 {:.2} 5.0" size="0.22 0.32 0.85" material="housing_black" contype="0" conaffinity="0"/>
+      <geom name="{red}" type="cylinder" pos="0.23 {:.2} 5.55" size="0.24 0.02" euler="0 1.5708 0" material="lamp_red_off" contype="0" conaffinity="0"/>
+      <geom name="{yel}" type="cylinder" pos="0.23 {:.2} 5.0" size="0.24 0.02" euler="0 1.5708 0" material="lamp_yellow_off" contype="0" conaffinity="0"/>
+      <geom name="{grn}" type="cylinder" pos="0.23 {:.2} 4.45" size="0.24 0.02" euler="0 1.5708 0" material="lamp_green_off" contype="0" conaffinity="0"/>
     </body>"#,
                 pole[0],
                 pole[1],
@@ -539,7 +540,7 @@ pub fn compile(
             r#"    <body name="vehicle_{i}" mocap="true" pos="{} 0 {HIDDEN_Z_M}">"#,
             i as f64 * 6.0
         );
-        car_geoms(&mut xml, &format!("vehicle_{i}"), colour);
+        car_geoms(&mut xml, &format!("vehicle_{i}"), colour, ACTOR_COLLISION);
         xml.push_str("    </body>\n");
     }
     for i in 0..pool.pedestrians {
@@ -547,9 +548,9 @@ pub fn compile(
         let _ = writeln!(
             xml,
             r#"    <body name="pedestrian_{i}" mocap="true" pos="{} 10 {HIDDEN_Z_M}">
-      <geom name="pedestrian_{i}_legs" type="capsule" fromto="0 0 0.12 0 0 0.9" size="0.13" material="{clothes}"/>
-      <geom name="pedestrian_{i}_torso" type="capsule" fromto="0 0 0.98 0 0 1.42" size="0.19" material="{clothes}"/>
-      <geom name="pedestrian_{i}_head" type="sphere" pos="0 0 1.63" size="0.11" material="skin"/>
+      <geom name="pedestrian_{i}_legs" type="capsule" fromto="0 0 0.12 0 0 0.9" size="0.13" material="{clothes}" contype="2" conaffinity="0"/>
+      <geom name="pedestrian_{i}_torso" type="capsule" fromto="0 0 0.98 0 0 1.42" size="0.19" material="{clothes}" contype="2" conaffinity="0"/>
+      <geom name="pedestrian_{i}_head" type="sphere" pos="0 0 1.63" size="0.11" material="skin" contype="2" conaffinity="0"/>
     </body>"#,
             i as f64 * 2.0
         );
@@ -558,11 +559,11 @@ pub fn compile(
         let _ = writeln!(
             xml,
             r#"    <body name="bicycle_{i}" mocap="true" pos="{} 20 {HIDDEN_Z_M}">
-      <geom name="bicycle_{i}_frame" type="box" pos="0 0 0.6" size="0.75 0.06 0.25" material="bike_frame"/>
+      <geom name="bicycle_{i}_frame" type="box" pos="0 0 0.6" size="0.75 0.06 0.25" material="bike_frame" contype="2" conaffinity="0"/>
       <geom name="bicycle_{i}_wheel_f" type="cylinder" pos="0.55 0 0.34" size="0.34 0.02" euler="1.5708 0 0" material="housing_black" contype="0" conaffinity="0"/>
       <geom name="bicycle_{i}_wheel_r" type="cylinder" pos="-0.55 0 0.34" size="0.34 0.02" euler="1.5708 0 0" material="housing_black" contype="0" conaffinity="0"/>
-      <geom name="bicycle_{i}_rider" type="capsule" fromto="-0.1 0 0.95 0.1 0 1.55" size="0.18" material="clothes_b"/>
-      <geom name="bicycle_{i}_head" type="sphere" pos="0.15 0 1.75" size="0.11" material="skin"/>
+      <geom name="bicycle_{i}_rider" type="capsule" fromto="-0.1 0 0.95 0.1 0 1.55" size="0.18" material="clothes_b" contype="2" conaffinity="0"/>
+      <geom name="bicycle_{i}_head" type="sphere" pos="0.15 0 1.75" size="0.11" material="skin" contype="2" conaffinity="0"/>
     </body>"#,
             i as f64 * 3.0
         );
@@ -574,13 +575,16 @@ pub fn compile(
 }
 
 /// The geoms of a sedan-sized car body (NPC or parked), x forward, on the ground.
-fn car_geoms(xml: &mut String, prefix: &str, colour: usize) {
+fn car_geoms(xml: &mut String, prefix: &str, colour: usize, collision: &str) {
     let _ = writeln!(
         xml,
-        r#"      <geom name="{prefix}_body" type="box" pos="0 0 0.55" size="2.25 0.9 0.38" material="car_paint_{colour}"/>
-      <geom name="{prefix}_cabin" type="box" pos="-0.3 0 1.17" size="1.2 0.8 0.26" material="car_paint_{colour}"/>"#
+        r#"      <geom name="{prefix}_body" type="box" pos="0 0 0.55" size="2.25 0.9 0.38" material="car_paint_{colour}" {collision}/>
+      <geom name="{prefix}_cabin" type="box" pos="-0.3 0 1.17" size="1.2 0.8 0.26" material="car_paint_{colour}" {collision}/>"#
     );
 }
+
+/// Collision bits of actors: they touch the ego (conaffinity 3) and nothing else.
+const ACTOR_COLLISION: &str = r#"contype="2" conaffinity="0""#;
 
 fn line_intersection(p: [f64; 2], u: [f64; 2], q: [f64; 2], w: [f64; 2]) -> Option<[f64; 2]> {
     let denom = v2::cross(u, w);

@@ -818,22 +818,26 @@ impl Network {
         for (i, &a) in connectors.iter().enumerate() {
             for &b in &connectors[i + 1..] {
                 let (la, lb) = (&self.lanes[a], &self.lanes[b]);
-                if la.node != lb.node || la.predecessors == lb.predecessors {
+                if la.node != lb.node {
                     continue;
                 }
-                let merge = la.successors == lb.successors;
+                // Diverging paths (one lane, two ways) conflict too: a car must not pass a slower
+                // one turning off inside the junction.
+                let merge = la.successors == lb.successors || la.predecessors == lb.predecessors;
+                let turning = la.turn != Some(Turn::Straight) || lb.turn != Some(Turn::Straight);
+                let reach = if turning { 3.6 } else { 3.0 };
                 let cross = la.path.points().windows(2).any(|s| {
                     lb.path
                         .points()
                         .windows(2)
                         .any(|t| v2::segments_cross(s[0], s[1], t[0], t[1]))
                 });
-                // Paths that come within a car's width also conflict.
+                // Paths that come within 3 m also conflict: turning cars sweep wider than their track.
                 let close = la
                     .path
                     .points()
                     .iter()
-                    .any(|p| lb.path.points().iter().any(|q| v2::dist(*p, *q) < 2.2));
+                    .any(|p| lb.path.points().iter().any(|q| v2::dist(*p, *q) < reach));
                 if merge || cross || close {
                     conflicts.push((a, b));
                 }

@@ -232,7 +232,7 @@ pub fn nearest_on_path(
         if (o.at[0] - first[0]).abs() > reach || (o.at[1] - first[1]).abs() > reach {
             continue;
         }
-        let lateral = driver.width_m / 2.0 + o.radius_m + 0.3;
+        let lateral = driver.width_m / 2.0 + o.radius_m + 0.6;
         for &(d, p) in path {
             let dist = ((o.at[0] - p[0]).powi(2) + (o.at[1] - p[1]).powi(2)).sqrt();
             if dist < lateral {
@@ -264,7 +264,7 @@ pub fn decide(
     let v0 = driver
         .speed_cap_mps
         .unwrap_or(lane.speed_limit_mps * driver.idm.speed_factor);
-    let path = driver.path_ahead(net, 60.0, 1.5);
+    let path = driver.path_ahead(net, 50.0, 2.0);
     let mut gap = nearest_on_path(driver, &path, obstacles, me, heading);
     let mut consider = |g: f64| {
         if gap.is_none_or(|(d, _)| g < d) {

@@ -169,6 +169,8 @@ pub struct Traffic {
     rng: ChaCha8Rng,
     steps: u64,
     decide_every: u64,
+    /// Pose and speed of every actor after the last step (None: inactive).
+    poses: Vec<Option<([f64; 2], f64, f64)>>,
 }
 
 impl std::fmt::Debug for Traffic {
@@ -211,7 +213,8 @@ fn circles(
 
 impl Traffic {
     /// Spawns traffic at `density` with `seed` into the pool of `sim`'s model, away from
-    /// `keep_clear` (the ego's start) by 30 m.
+    /// `keep_clear` (the ego's start) by 30 m. The last `reserved` actors of each kind stay
+    /// inactive for the scenarios.
     ///
     /// # Errors
     /// [`TrafficError`] when the model was compiled without the pool or the lamps.
@@ -222,6 +225,7 @@ impl Traffic {
         density: Density,
         seed: u64,
         keep_clear: [f64; 2],
+        reserved: ActorPool,
     ) -> Result<Self, TrafficError> {
         let model = sim.model();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -284,19 +288,35 @@ impl Traffic {
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x7a_ff1c),
             steps: 0,
             decide_every: 10,
+            poses: vec![],
         };
         let (nv, _np, _nb) = match density {
             Density::None => (0, 0, 0),
             _ => (pool.vehicles, pool.pedestrians, pool.bicycles),
         };
         if density != Density::None && nv + pool.pedestrians + pool.bicycles > 0 {
-            traffic.populate(&mut rng, keep_clear);
+            traffic.populate(&mut rng, keep_clear, reserved);
         }
         traffic.decide_every = (DECISION_DT_S / sim.timestep_s()).round().max(1.0) as u64;
+        traffic.refresh_poses();
         Ok(traffic)
     }
 
-    fn populate(&mut self, rng: &mut ChaCha8Rng, keep_clear: [f64; 2]) {
+    /// Indices of the last `n` actors of a class (the scenarios' reserve).
+    pub fn reserved(&self, class: ObjectClass, n: usize) -> Vec<usize> {
+        let all: Vec<usize> = (0..self.actors.len())
+            .filter(|&i| self.actors[i].class == class)
+            .collect();
+        all[all.len().saturating_sub(n)..].to_vec()
+    }
+
+    fn populate(&mut self, rng: &mut ChaCha8Rng, keep_clear: [f64; 2], reserved: ActorPool) {
+        let skip: std::collections::BTreeSet<usize> = self
+            .reserved(ObjectClass::Vehicle, reserved.vehicles)
+            .into_iter()
+            .chain(self.reserved(ObjectClass::Pedestrian, reserved.pedestrians))
+            .chain(self.reserved(ObjectClass::Bicycle, reserved.bicycles))
+            .collect();
         let net = &self.town.network;
         let driving: Vec<usize> = net
             .lanes
@@ -320,6 +340,9 @@ impl Traffic {
             .collect();
         let mut placed: Vec<[f64; 2]> = Vec::new();
         for i in 0..self.actors.len() {
+            if skip.contains(&i) {
+                continue;
+            }
             let class = self.actors[i].class;
             let motion = match class {
                 ObjectClass::Vehicle | ObjectClass::Bicycle => {
@@ -416,6 +439,52 @@ impl Traffic {
         &self.sidewalks
     }
 
+    /// Puts an actor in motion (scenarios).
+    pub fn activate(&mut self, actor: usize, motion: Motion) {
+        if let Some(a) = self.actors.get_mut(actor) {
+            a.motion = motion;
+        }
+        let pose = self.compute_pose(actor);
+        if let Some(p) = self.poses.get_mut(actor) {
+            *p = pose;
+        }
+    }
+
+    /// A new NPC driver on `route` (lanes) at arc length `s_m` on its first lane.
+    pub fn new_driver(
+        &self,
+        actor: usize,
+        route: Vec<usize>,
+        s_m: f64,
+        speed_mps: f64,
+        speed_cap_mps: Option<f64>,
+    ) -> Driver {
+        let size = self.actors.get(actor).map_or([4.5, 1.8], |a| a.size_m);
+        let bicycle = self
+            .actors
+            .get(actor)
+            .is_some_and(|a| a.class == ObjectClass::Bicycle);
+        Driver {
+            route,
+            s_m,
+            speed_mps,
+            length_m: size[0],
+            width_m: size[1],
+            bicycle,
+            idm: Idm {
+                time_gap_s: 1.4,
+                accel_mps2: 1.6,
+                decel_mps2: 2.5,
+                min_gap_m: 2.5,
+                speed_factor: 0.9,
+            },
+            stop: StopProgress::Approaching,
+            reservation: None,
+            speed_cap_mps,
+            accel_mps2: 0.0,
+        }
+    }
+
     /// Adds a scripted signal change.
     pub fn override_signal(&mut self, o: SignalOverride) {
         self.overrides.push(o);
@@ -440,8 +509,18 @@ impl Traffic {
         &self.light_states
     }
 
-    /// Pose and speed of an actor, if active.
+    /// Pose and speed of an actor after the last step, if active.
     pub fn actor_pose(&self, i: usize) -> Option<([f64; 2], f64, f64)> {
+        self.poses.get(i).copied().flatten()
+    }
+
+    fn refresh_poses(&mut self) {
+        self.poses = (0..self.actors.len())
+            .map(|i| self.compute_pose(i))
+            .collect();
+    }
+
+    fn compute_pose(&self, i: usize) -> Option<([f64; 2], f64, f64)> {
         let a = self.actors.get(i)?;
         let net = &self.town.network;
         match &a.motion {
@@ -537,6 +616,7 @@ impl Traffic {
                 _ => {}
             }
         }
+        self.refresh_poses();
         for i in 0..self.actors.len() {
             let mocap = self.actors[i].mocap;
             match self.actor_pose(i) {

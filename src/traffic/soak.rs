@@ -32,6 +32,8 @@ pub struct SoakReport {
     pub pedestrian_collisions: usize,
     /// Pedestrian crossings started.
     pub crossings: usize,
+    /// Pedestrian samples found on a carriageway but not on a crosswalk.
+    pub pedestrians_on_road_off_crosswalk: usize,
     /// Mean vehicle speed (m/s).
     pub mean_vehicle_speed_mps: f64,
     /// Share of vehicles that moved at least 50 m.
@@ -80,6 +82,18 @@ fn overlap_rect(a: ([f64; 2], f64, [f64; 2]), b: ([f64; 2], f64, [f64; 2])) -> b
     true
 }
 
+/// Whether `p` is on a road's carriageway between its junctions (kerb to kerb).
+fn on_carriageway(town: &Town, p: [f64; 2]) -> bool {
+    let net = &town.network;
+    net.roads.iter().any(|r| {
+        let a = net.nodes[r.spec.from].spec.at;
+        let d = [p[0] - a[0], p[1] - a[1]];
+        let along = d[0] * r.dir[0] + d[1] * r.dir[1];
+        let across = (-d[0] * r.dir[1] + d[1] * r.dir[0]).abs();
+        along > r.clear_from_m && along < r.length_m - r.clear_to_m && across < r.half_width_m - 0.3
+    })
+}
+
 /// Runs a soak.
 ///
 /// # Errors
@@ -96,7 +110,15 @@ pub fn run(
     let mut sim = Simulation::new(model, 0.9)?;
     // The ego waits far outside the town.
     sim.place_ego(-2000.0, -2000.0, 0.0);
-    let mut traffic = Traffic::spawn(town.clone(), &sim, pool, density, seed, [-2000.0, -2000.0])?;
+    let mut traffic = Traffic::spawn(
+        town.clone(),
+        &sim,
+        pool,
+        density,
+        seed,
+        [-2000.0, -2000.0],
+        crate::town::ActorPool::default(),
+    )?;
     let mut overlapping = std::collections::BTreeSet::new();
     let mut ped_overlapping = std::collections::BTreeSet::new();
     let start: Vec<Option<[f64; 2]>> = (0..traffic.actors.len())
@@ -106,6 +128,7 @@ pub fn run(
     let mut last: Vec<Option<[f64; 2]>> = start.clone();
     let (mut speed_sum, mut speed_n) = (0.0, 0u64);
     let mut crossings = 0usize;
+    let mut off_crosswalk = 0usize;
     let mut was_crossing = vec![false; traffic.actors.len()];
     let (mut traffic_wall, mut physics_wall) = (0.0, 0.0);
     let steps = (seconds / sim.timestep_s()).round() as u64;
@@ -136,6 +159,9 @@ pub fn run(
             }
             if let Motion::Walk(w) = &traffic.actors[i].motion {
                 let on = w.on_crossing(traffic.sidewalks());
+                if !on && on_carriageway(&town, p) {
+                    off_crosswalk += 1;
+                }
                 if on && !was_crossing[i] {
                     crossings += 1;
                 }
@@ -188,6 +214,7 @@ pub fn run(
         vehicle_collisions: overlapping.len(),
         pedestrian_collisions: ped_overlapping.len(),
         crossings,
+        pedestrians_on_road_off_crosswalk: off_crosswalk,
         mean_vehicle_speed_mps: speed_sum / speed_n.max(1) as f64,
         moving_share: moving as f64 / vehicles.len().max(1) as f64,
         traffic_wall_s: traffic_wall,

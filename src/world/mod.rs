@@ -4,5 +4,6 @@ pub mod atmosphere;
 pub mod classes;
 pub mod mesh;
 pub mod test_track;
+pub mod town_world;
 
 pub use classes::ObjectClass;
