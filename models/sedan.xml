@@ -84,6 +84,11 @@
       <geom name="ego_wheel_rr" type="cylinder" size="0.32 0.11" pos="-1.62 -0.80 0.32" euler="90 0 0"
             material="sedan_tyre" contype="0" conaffinity="0" mass="0" group="1"/>
 
+      <!-- Headlights: low beams, always on (they matter at night and in rain). -->
+      <light name="ego_headlight_l" pos="2.05 0.65 0.65" dir="1 0 -0.08" directional="false" cutoff="28" exponent="6"
+             diffuse="0.9 0.88 0.8" specular="0.1 0.1 0.1" attenuation="1 0.01 0.0008" castshadow="false"/>
+      <light name="ego_headlight_r" pos="2.05 -0.65 0.65" dir="1 0 -0.08" directional="false" cutoff="28" exponent="6"
+             diffuse="0.9 0.88 0.8" specular="0.1 0.1 0.1" attenuation="1 0.01 0.0008" castshadow="false"/>
       <!-- Axle centres: where the tyre forces act. -->
       <site name="ego_front_axle" pos="1.08 0 0.32" size="0.05"/>
       <site name="ego_rear_axle" pos="-1.62 0 0.32" size="0.05"/>

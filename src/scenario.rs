@@ -63,8 +63,10 @@ pub fn reserve_for(route: &Route) -> ActorPool {
     pool
 }
 
-/// Lateral offset (m, right of the ego's lane centre) of the road's kerb at route distance `s`.
-fn kerb_offset(route: &Route, town: &Town, s_m: f64) -> (f64, f64, f64) {
+/// Lateral offsets (m, right of the ego's lane centre) at route distance `s`: the kerb on the
+/// right, the far kerb on the left, the sidewalk width, and where a van stands clear of the
+/// driving lanes (in the parking strip where there is one, else up on the sidewalk).
+fn kerb_offset(route: &Route, town: &Town, s_m: f64) -> (f64, f64, f64, f64) {
     let k = route
         .plan
         .piece_s_m
@@ -73,16 +75,22 @@ fn kerb_offset(route: &Route, town: &Town, s_m: f64) -> (f64, f64, f64) {
         .unwrap_or(0);
     let lane = &town.network.lanes[route.plan.pieces[k].lane];
     let Some(r) = lane.road else {
-        return (5.0, 5.0, 3.0);
+        return (5.0, 5.0, 3.0, 6.2);
     };
     let road = &town.network.roads[r];
     let own =
         crate::town::network::lane_offset_m(road, town.network.lane_width_m, lane.kind, lane.index);
-    // Kerb on the right, the far kerb on the left, the sidewalk width.
+    let kerb = road.half_width_m - own;
+    let van = if road.spec.parking {
+        kerb - 1.2
+    } else {
+        kerb + 1.2
+    };
     (
-        road.half_width_m - own,
+        kerb,
         road.half_width_m + own,
         road.spec.sidewalk_m.max(1.5),
+        van,
     )
 }
 
@@ -121,10 +129,10 @@ impl ScenarioRunner {
             match item.kind {
                 ScenarioKind::DynamicObjectCrossing => {
                     if let Some(&van) = item.vehicles.first() {
-                        let (kerb, _, _) = kerb_offset(route, town, item.at_m);
+                        let (_, _, _, van_offset) = kerb_offset(route, town, item.at_m);
                         let (p, h) = route_pose(route, item.at_m - 7.0);
                         let right = v2::right([h.cos(), h.sin()]);
-                        let at = v2::add(p, v2::scale(right, kerb + 0.2));
+                        let at = v2::add(p, v2::scale(right, van_offset));
                         traffic.activate(van, Motion::Parked { at, yaw_rad: h });
                     }
                 }
@@ -182,10 +190,13 @@ impl ScenarioRunner {
                     if item.at_m - progress_m <= lead
                         && let Some(&ped) = item.pedestrians.first()
                     {
-                        let (kerb, far, walk) = kerb_offset(route, town, item.at_m);
+                        let (kerb, far, walk, van_offset) = kerb_offset(route, town, item.at_m);
                         let (p, h) = route_pose(route, item.at_m);
                         let right = v2::right([h.cos(), h.sin()]);
-                        let start = v2::add(p, v2::scale(right, kerb + walk * 0.5));
+                        let start = v2::add(
+                            p,
+                            v2::scale(right, (kerb + walk * 0.5).max(van_offset + 1.5)),
+                        );
                         let end = v2::sub(p, v2::scale(right, far + walk * 0.5));
                         traffic.activate(
                             ped,

@@ -1,4 +1,5 @@
-//! Protects the export contract: worlds written by rco load in stock MuJoCo 3.17
+//! Protects the export contract: worlds written by rco (the test track, the proving ground
+//! and every town with its actor pool) load in stock MuJoCo 3.17
 //! (`mujoco.MjModel.from_xml_path` of the PyPI wheel) with the same bodies, geoms, actuators
 //! and sensors as rco's own loader sees.
 //!
@@ -28,12 +29,24 @@ fn exported_worlds_load_in_stock_mujoco() {
         return;
     };
     let dir = tempfile::tempdir().expect("tempdir");
-    let worlds = [
-        ("test_track", rco::world::test_track::build(0.9).source),
-        ("proving_ground", rco::dynamics::proving_ground()),
+    let mut worlds = vec![
+        (
+            "test_track".to_owned(),
+            rco::world::test_track::build(0.9).source,
+        ),
+        ("proving_ground".to_owned(), rco::dynamics::proving_ground()),
     ];
+    for name in ["downtown", "suburb", "arterial"] {
+        let town = rco::town::Town::load(name).expect("town loads");
+        let pool = rco::traffic::Density::Medium.pool(&town);
+        let atmosphere = rco::world::atmosphere::Atmosphere::new(
+            rco::world::atmosphere::Weather::HardRain,
+            rco::world::atmosphere::Daylight::Night,
+        );
+        worlds.push((name.to_owned(), town.compile(&atmosphere, pool, 1)));
+    }
     for (name, source) in worlds {
-        let path = dir.path().join(format!("{name}.xml"));
+        let path = dir.path().join(format!("{name}/{name}.xml"));
         source.write_to(&path).expect("writes");
         let ours = source.load().expect("rco loads it");
         let script = "import sys, mujoco\nm = mujoco.MjModel.from_xml_path(sys.argv[1])\nprint(m.nbody, m.ngeom, m.nu, m.nsensor, m.ncam)";

@@ -114,6 +114,10 @@ impl CameraRenderer {
             flags[MjtRndFlag::mjRND_SHADOW as usize] = config.preset.shadows() as u8;
             flags[MjtRndFlag::mjRND_REFLECTION as usize] = config.preset.reflections() as u8;
             flags[MjtRndFlag::mjRND_SKYBOX as usize] = 1;
+            // Worlds with fog say so in a custom numeric (weather).
+            let fog = wants_fog(model) as u8;
+            flags[MjtRndFlag::mjRND_FOG as usize] = fog;
+            flags[MjtRndFlag::mjRND_HAZE as usize] = fog;
         }
         let option = MjvOption {
             sitegroup: [0; 6],
@@ -250,6 +254,15 @@ impl CameraRenderer {
             flags[MjtRndFlag::mjRND_IDCOLOR as usize] = on as u8;
         }
     }
+}
+
+/// Whether the world asks for fog (`<numeric name="rco_fog" data="1"/>`).
+fn wants_fog(model: &MjModel) -> bool {
+    model
+        .name_to_id(MjtObjBase::mjOBJ_NUMERIC, "rco_fog")
+        .and_then(|n| model.numeric_adr().get(n).map(|&a| a as usize))
+        .and_then(|a| model.numeric_data().get(a).copied())
+        .is_some_and(|v| v > 0.5)
 }
 
 /// OpenGL reads bottom row first; images are stored top row first.

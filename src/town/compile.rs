@@ -278,6 +278,27 @@ pub fn compile(
             }
         }
     }
+    // Turnaround bulbs at dead ends.
+    for n in &net.nodes {
+        let [(ri, out)] = n.arms.as_slice() else {
+            continue;
+        };
+        let beyond = v2::scale(*out, -1.0);
+        let hw = net.roads[*ri].half_width_m;
+        let c = v2::add(
+            n.spec.at,
+            v2::scale(beyond, crate::town::network::TURNAROUND_REACH_M),
+        );
+        let r = crate::town::network::TURNAROUND_RADIUS_M + 2.5;
+        road.add_strip(n.spec.at, c, hw.max(r * 0.8), -0.03, 0.0, 0.0);
+        let disc: Vec<[f64; 2]> = (0..24)
+            .map(|k| {
+                let a = f64::from(k) * std::f64::consts::TAU / 24.0;
+                [c[0] + r * a.cos(), c[1] + r * a.sin()]
+            })
+            .collect();
+        road.add_polygon_slab(&disc, -0.03, 0.0);
+    }
     // Junction areas and sidewalk corners.
     for (ni, n) in net.nodes.iter().enumerate() {
         if n.arms.len() < 2 {

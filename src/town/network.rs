@@ -359,6 +359,48 @@ fn sample_line(a: [f64; 2], b: [f64; 2], spacing: f64) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// Smallest junction clearance (m) where roads meet.
+pub const MIN_JUNCTION_RADIUS_M: f64 = 10.0;
+/// Turnaround loop at a dead end: distance of its centre beyond the road's end (m).
+pub const TURNAROUND_REACH_M: f64 = 11.0;
+/// Turnaround loop radius (m): the sedan turns on 4.5 m at its centre of mass.
+pub const TURNAROUND_RADIUS_M: f64 = 7.0;
+
+/// The path of a dead end's turnaround ("lollipop"): from the arriving lane's end `a`, swerve
+/// out to a loop of [`TURNAROUND_RADIUS_M`] centred [`TURNAROUND_REACH_M`] beyond the road's
+/// end on its centre line, go round it, and swerve back to the leaving lane's start `b`.
+pub fn turnaround(a: [f64; 2], b: [f64; 2], dir: [f64; 2]) -> Vec<[f64; 2]> {
+    let centre_line = v2::scale(v2::add(a, b), 0.5);
+    let left = [-dir[1], dir[0]];
+    let r = TURNAROUND_RADIUS_M;
+    let c = v2::add(centre_line, v2::scale(dir, TURNAROUND_REACH_M));
+    let bottom = v2::sub(c, v2::scale(left, r));
+    let top = v2::add(c, v2::scale(left, r));
+    let k = TURNAROUND_REACH_M / 2.5;
+    let mut pts = bezier(
+        a,
+        v2::add(a, v2::scale(dir, k)),
+        v2::sub(bottom, v2::scale(dir, k)),
+        bottom,
+        12,
+    );
+    for i in 1..24 {
+        let t = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * f64::from(i) / 24.0;
+        pts.push(v2::add(
+            c,
+            v2::add(v2::scale(dir, r * t.cos()), v2::scale(left, r * t.sin())),
+        ));
+    }
+    pts.extend(bezier(
+        top,
+        v2::sub(top, v2::scale(dir, k)),
+        v2::add(b, v2::scale(dir, k)),
+        b,
+        12,
+    ));
+    pts
+}
+
 fn bezier(p0: [f64; 2], p1: [f64; 2], p2: [f64; 2], p3: [f64; 2], n: usize) -> Vec<[f64; 2]> {
     (0..=n)
         .map(|i| {
@@ -419,7 +461,13 @@ impl Network {
                     .map(|(r, _)| roads[*r].half_width_m)
                     .fold(0.0, f64::max)
                     + 1.5
-            };
+            }
+            // Room for a car to turn: kerb-lane turns get a radius of about 8 m.
+            .max(if n.arms.len() <= 1 {
+                0.0
+            } else {
+                MIN_JUNCTION_RADIUS_M
+            });
         }
         for r in &mut roads {
             r.clear_from_m = net_nodes[r.spec.from].radius_m;
@@ -770,13 +818,17 @@ impl Network {
                 } else {
                     d / 2.6
                 };
-                let pts = bezier(
-                    p0,
-                    v2::add(p0, v2::scale(din, k)),
-                    v2::sub(p3, v2::scale(dout, k)),
-                    p3,
-                    16,
-                );
+                let pts = if turn == Turn::UTurn {
+                    turnaround(p0, p3, din)
+                } else {
+                    bezier(
+                        p0,
+                        v2::add(p0, v2::scale(din, k)),
+                        v2::sub(p3, v2::scale(dout, k)),
+                        p3,
+                        24,
+                    )
+                };
                 let id = self.lanes.len();
                 let speed = match turn {
                     Turn::Straight => self.lanes[from].speed_limit_mps,

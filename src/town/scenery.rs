@@ -47,10 +47,18 @@ fn on_corridor(net: &Network, p: [f64; 2], margin: f64) -> bool {
         let a = net.nodes[r.spec.from].spec.at;
         let b = net.nodes[r.spec.to].spec.at;
         segment_distance(p, a, b) < r.half_width_m + r.spec.sidewalk_m + margin
-    }) || net
-        .nodes
-        .iter()
-        .any(|n| n.arms.len() >= 2 && v2::dist(p, n.spec.at) < n.radius_m + margin)
+    }) || net.nodes.iter().any(|n| {
+        if let [(_, out)] = n.arms.as_slice() {
+            // A dead end's turnaround bulb.
+            let c = v2::sub(
+                n.spec.at,
+                v2::scale(*out, crate::town::network::TURNAROUND_REACH_M),
+            );
+            v2::dist(p, c) < crate::town::network::TURNAROUND_RADIUS_M + 4.0 + margin
+        } else {
+            v2::dist(p, n.spec.at) < n.radius_m + margin
+        }
+    })
 }
 
 fn near_crosswalk(net: &Network, p: [f64; 2], clearance: f64) -> bool {

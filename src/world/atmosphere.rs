@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
     clap::ValueEnum,
 )]
 #[serde(rename_all = "snake_case")]
+#[value(rename_all = "snake_case")]
 pub enum Weather {
     /// Clear sky, dry road.
     Clear,
@@ -49,6 +50,7 @@ pub enum Weather {
     clap::ValueEnum,
 )]
 #[serde(rename_all = "snake_case")]
+#[value(rename_all = "snake_case")]
 pub enum Daylight {
     /// Night: no sun, street-level ambient light only (and the car's headlights).
     Night,
