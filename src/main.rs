@@ -114,6 +114,12 @@ enum Command {
         #[arg(long, default_value_t = 60.0)]
         seconds: f64,
     },
+    /// List the built-in towns with their size and contents.
+    Towns {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// List the routes (all built in, validated against their towns).
     Routes {
         /// Print JSON.
@@ -171,6 +177,7 @@ fn main() -> anyhow::Result<()> {
             json,
         } => bench(physics_seconds, frames, json),
         Command::Routes { json } => routes(json),
+        Command::Towns { json } => towns(json),
         Command::BenchTraffic {
             town,
             density,
@@ -373,6 +380,36 @@ fn bench(physics_seconds: f64, frames: u32, json: bool) -> anyhow::Result<()> {
             r.three_camera_frames_per_s,
             r.real_time_ratio_at_10hz
         );
+    }
+    Ok(())
+}
+
+fn towns(json: bool) -> anyhow::Result<()> {
+    let mut rows = Vec::new();
+    for (name, _) in rco::town::BUILTIN_TOWNS {
+        let t = rco::town::Town::load(name)?;
+        let n = &t.network;
+        rows.push(serde_json::json!({
+            "name": name,
+            "description": t.spec.description,
+            "lane_km": (n.lane_length_m() / 100.0).round() / 10.0,
+            "junctions": n.nodes.iter().filter(|x| x.arms.len() >= 3).count(),
+            "signals": n.signals.len(),
+            "stop_signs": n.stop_signs.len(),
+            "crosswalks": n.crosswalks.len(),
+            "bike_lanes": n.lanes.iter().any(|l| l.kind == rco::town::LaneKind::Bike),
+            "buildings": t.scenery.buildings.len(),
+            "trees": t.scenery.trees.len(),
+            "parked_cars": t.scenery.parked_cars.len(),
+        }));
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        for r in &rows {
+            println!("{:9} {:5} km lanes, {} junctions ({} signals, {} stop signs), {} crosswalks, {} buildings, {} trees, {} parked cars",
+                r["name"].as_str().unwrap_or(""), r["lane_km"], r["junctions"], r["signals"], r["stop_signs"], r["crosswalks"], r["buildings"], r["trees"], r["parked_cars"]);
+        }
     }
     Ok(())
 }
