@@ -11,10 +11,15 @@
 //! | [`episode`] | the demo drive on the test track |
 //! | [`mod@bench`] | physics and rendering throughput |
 
+pub mod agent;
 pub mod bench;
+pub mod closed_loop;
 pub mod control;
+pub mod deficit;
 pub mod dynamics;
 pub mod episode;
+pub mod metrics;
+pub mod perception;
 pub mod render;
 pub mod route;
 pub mod scenario;

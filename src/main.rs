@@ -41,8 +41,51 @@ impl RenderArgs {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Drive an episode headless and print its figures (now: the sedan on the test track).
+    /// The closed loop: an agent drives a route from its cameras, with an optional perception
+    /// deficit, scored like the CARLA Leaderboard 1.0.
     Run {
+        /// Route id (see `rco routes`) or a route .toml.
+        #[arg(long, default_value = rco::closed_loop::DEFAULT_ROUTE)]
+        route: String,
+        /// Agent.
+        #[arg(long, value_enum, default_value_t = rco::agent::AgentKind::Aggressive)]
+        agent: rco::agent::AgentKind,
+        /// Class masked out of the frames.
+        #[arg(long, value_enum, default_value_t = rco::deficit::DeficitClass::None)]
+        deficit: rco::deficit::DeficitClass,
+        /// Deficit pattern.
+        #[arg(long, value_enum, default_value_t = rco::deficit::DeficitPattern::Consistent)]
+        deficit_pattern: rco::deficit::DeficitPattern,
+        /// Deficit fill.
+        #[arg(long, value_enum, default_value_t = rco::deficit::DeficitFill::Black)]
+        deficit_fill: rco::deficit::DeficitFill,
+        /// A deficit configuration file (TOML: class, pattern, fill, margin_px, seed); flags that
+        /// differ from their defaults win.
+        #[arg(long)]
+        deficit_config: Option<PathBuf>,
+        /// Seed of the traffic and the deficit.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Traffic density (default: the route's).
+        #[arg(long, value_enum)]
+        density: Option<rco::traffic::Density>,
+        /// Print one JSON object instead of a summary.
+        #[arg(long)]
+        json: bool,
+        /// Write the leaderboard-shaped results file here.
+        #[arg(long)]
+        results: Option<PathBuf>,
+        /// Directory for the final camera images.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// System-time limit (wall-clock seconds) that ends the route.
+        #[arg(long)]
+        wall_limit_s: Option<f64>,
+        #[command(flatten)]
+        render: RenderArgs,
+    },
+    /// The foundation's drive: the sedan laps the test track with privileged lane following.
+    Track {
         /// Simulated duration (s).
         #[arg(long, default_value_t = 60.0)]
         seconds: f64,
@@ -149,6 +192,55 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run {
+            route,
+            agent,
+            deficit,
+            deficit_pattern,
+            deficit_fill,
+            deficit_config,
+            seed,
+            density,
+            json,
+            results,
+            out,
+            wall_limit_s,
+            render,
+        } => {
+            let mut d = match deficit_config {
+                Some(path) => {
+                    let text = std::fs::read_to_string(&path)
+                        .with_context(|| format!("reading {}", path.display()))?;
+                    toml::from_str::<rco::deficit::DeficitConfig>(&text)
+                        .with_context(|| format!("parsing {}", path.display()))?
+                }
+                None => rco::deficit::DeficitConfig {
+                    seed,
+                    ..Default::default()
+                },
+            };
+            if deficit != rco::deficit::DeficitClass::None {
+                d.class = deficit;
+            }
+            if deficit_pattern != rco::deficit::DeficitPattern::Consistent {
+                d.pattern = deficit_pattern;
+            }
+            if deficit_fill != rco::deficit::DeficitFill::Black {
+                d.fill = deficit_fill;
+            }
+            let config = rco::closed_loop::RunConfig {
+                route,
+                agent,
+                deficit: d,
+                seed,
+                density,
+                render: render.config(),
+                wall_limit_s,
+                out_dir: out,
+                ..Default::default()
+            };
+            closed_loop(&config, json, results)
+        }
+        Command::Track {
             seconds,
             speed_kmh,
             wet,
@@ -199,6 +291,64 @@ fn main() -> anyhow::Result<()> {
             rco::world::atmosphere::Atmosphere::new(weather, daylight),
         ),
     }
+}
+
+fn closed_loop(
+    config: &rco::closed_loop::RunConfig,
+    json: bool,
+    results: Option<PathBuf>,
+) -> anyhow::Result<()> {
+    let result = rco::closed_loop::run(config, |t, s, v| {
+        if !json {
+            eprintln!(
+                "  t = {t:6.1} s  route {s:7.1} m  speed {:5.1} km/h",
+                v * 3.6
+            );
+        }
+    })
+    .with_context(|| format!("running route {}", config.route))?;
+    if let (Some(path), Some(record)) = (&results, &result.record) {
+        let extra = serde_json::to_value(&result)?;
+        let file = rco::metrics::results::results_file(std::slice::from_ref(record), extra);
+        std::fs::write(path, serde_json::to_string_pretty(&file)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+        return Ok(());
+    }
+    println!(
+        "route {} with the {} agent, deficit {} ({:?}):",
+        result.route_id,
+        config.agent_label(),
+        config.deficit.class.label(),
+        config.deficit.pattern
+    );
+    println!("  status           {}", result.status);
+    println!("  route completion {:6.2}", result.route_completion);
+    println!(
+        "  infraction score {:6.3}  (deficit-excluded {:.3})",
+        result.infraction_score, result.infraction_score_deficit_excluded
+    );
+    println!(
+        "  driving score    {:6.2}  (longest6 {:.2})",
+        result.driving_score, result.driving_score_longest6
+    );
+    println!("  average speed    {:6.2} m/s", result.average_speed_mps);
+    println!(
+        "  game time        {:6.1} s, wall time {:.1} s",
+        result.game_time_s, result.wall_time_s
+    );
+    for i in &result.infractions {
+        println!(
+            "  infraction       {} at {:.1} s {}",
+            i.kind,
+            i.time,
+            i.actor.as_deref().unwrap_or("")
+        );
+    }
+    println!("  digest           {}", result.digest);
+    Ok(())
 }
 
 fn run(
@@ -407,8 +557,18 @@ fn towns(json: bool) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
         for r in &rows {
-            println!("{:9} {:5} km lanes, {} junctions ({} signals, {} stop signs), {} crosswalks, {} buildings, {} trees, {} parked cars",
-                r["name"].as_str().unwrap_or(""), r["lane_km"], r["junctions"], r["signals"], r["stop_signs"], r["crosswalks"], r["buildings"], r["trees"], r["parked_cars"]);
+            println!(
+                "{:9} {:5} km lanes, {} junctions ({} signals, {} stop signs), {} crosswalks, {} buildings, {} trees, {} parked cars",
+                r["name"].as_str().unwrap_or(""),
+                r["lane_km"],
+                r["junctions"],
+                r["signals"],
+                r["stop_signs"],
+                r["crosswalks"],
+                r["buildings"],
+                r["trees"],
+                r["parked_cars"]
+            );
         }
     }
     Ok(())

@@ -186,11 +186,13 @@ impl ScenarioRunner {
             let mut what = None;
             match item.kind {
                 ScenarioKind::DynamicObjectCrossing => {
-                    let lead = (2.4 * ego_speed_mps).max(14.0);
+                    // Timed so that the pedestrian reaches the ego's lane as the ego does.
+                    let (kerb, far, walk, van_offset) = kerb_offset(route, town, item.at_m);
+                    let start_lateral = (kerb + walk * 0.5).max(van_offset + 1.5);
+                    let lead = (ego_speed_mps * ((start_lateral - 1.2) / 1.8 + 0.5)).max(14.0);
                     if item.at_m - progress_m <= lead
                         && let Some(&ped) = item.pedestrians.first()
                     {
-                        let (kerb, far, walk, van_offset) = kerb_offset(route, town, item.at_m);
                         let (p, h) = route_pose(route, item.at_m);
                         let right = v2::right([h.cos(), h.sin()]);
                         let start = v2::add(
@@ -253,7 +255,7 @@ impl ScenarioRunner {
                     else {
                         continue;
                     };
-                    if j.s_m - progress_m <= 45.0 {
+                    if j.s_m - progress_m <= 70.0 {
                         let plan = &net.signals[signal];
                         let phase = plan.phase_of[approach];
                         for a in 0..plan.approaches.len() {
@@ -263,14 +265,14 @@ impl ScenarioRunner {
                                     approach: a,
                                     state: LightState::Yellow,
                                     from_s: t_s,
-                                    duration_s: 3.0,
+                                    duration_s: 2.0,
                                 });
                                 traffic.override_signal(SignalOverride {
                                     signal,
                                     approach: a,
                                     state: LightState::Red,
-                                    from_s: t_s + 3.0,
-                                    duration_s: 25.0,
+                                    from_s: t_s + 2.0,
+                                    duration_s: 26.0,
                                 });
                             } else {
                                 traffic.override_signal(SignalOverride {

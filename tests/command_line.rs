@@ -71,11 +71,62 @@ fn render_writes_three_cameras_and_the_objects() {
 }
 
 #[test]
-fn run_json_reports_a_drive() {
+fn run_json_has_the_contract_keys() {
+    let route = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/expert_short.toml"
+    );
+    let dir = tempfile::tempdir().expect("tempdir");
+    let results = dir.path().join("results.json");
+    let v = json_of(
+        &rco()
+            .args([
+                "run",
+                "--agent",
+                "expert",
+                "--json",
+                "--route",
+                route,
+                "--results",
+            ])
+            .arg(&results)
+            .output()
+            .expect("runs"),
+    );
+    for key in [
+        "route_completion",
+        "infraction_score",
+        "driving_score",
+        "average_speed_mps",
+        "game_time_s",
+        "wall_time_s",
+    ] {
+        assert!(v[key].as_f64().is_some_and(f64::is_finite), "{key} in {v}");
+    }
+    assert!(v["status"].is_string() && v["infractions"].is_array());
+    assert_eq!(v["digest"].as_str().map(str::len), Some(64));
+    let file: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&results).expect("results file")).expect("json");
+    let record = &file["_checkpoint"]["records"][0];
+    for key in ["score_route", "score_penalty", "score_composed"] {
+        assert!(
+            record["scores"][key].as_f64().is_some(),
+            "{key} in {record}"
+        );
+    }
+    assert!(
+        record["infractions"]["collisions_pedestrian"].is_array()
+            && record["status"].is_string()
+            && record["meta"]["route_length"].as_f64().is_some()
+    );
+}
+
+#[test]
+fn track_json_reports_a_drive() {
     let dir = tempfile::tempdir().expect("tempdir");
     let v = json_of(
         &rco()
-            .args(["run", "--seconds", "8", "--json", "--out"])
+            .args(["track", "--seconds", "8", "--json", "--out"])
             .arg(dir.path())
             .output()
             .expect("runs"),

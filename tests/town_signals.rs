@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use rco::route::Route;
-use rco::town::compile::lamp_materials;
+use rco::town::compile::lamp_geom_names;
 use rco::town::{LightState, Town};
 use rco::traffic::Density;
 use rco::vehicle::Action;
@@ -64,18 +64,6 @@ fn lights_cycle_with_their_plan_and_conflicting_approaches_never_share_green() {
 fn lamps_in_the_model_follow_the_light_states() {
     let (route, town) = Route::load("downtown_01").expect("loads");
     let mut world = TownWorld::new(route, Arc::new(town), Some(Density::None), 3).expect("builds");
-    let on: Vec<usize> = (0..3)
-        .map(|c| {
-            world
-                .sim
-                .model()
-                .name_to_id(
-                    rco::mujoco_rs::prelude::MjtObjBase::mjOBJ_MATERIAL,
-                    lamp_materials(c).0,
-                )
-                .expect("material")
-        })
-        .collect();
     let mut seen = std::collections::BTreeSet::new();
     for _ in 0..(30.0 / world.sim.timestep_s()) as usize {
         world.step(Action::FULL_BRAKE).expect("steps");
@@ -83,20 +71,16 @@ fn lamps_in_the_model_follow_the_light_states() {
             continue;
         }
         let states = world.traffic.light_states().to_vec();
-        let matid = world.sim.model().geom_matid().to_vec();
+        let model = world.sim.model();
         for (si, heads) in states.iter().enumerate() {
             for (ai, state) in heads.iter().enumerate() {
-                let names = rco::town::compile::lamp_geom_names(si, ai);
-                let lit: Vec<bool> = names
+                let lit: Vec<bool> = lamp_geom_names(si, ai)
                     .iter()
-                    .enumerate()
-                    .map(|(c, n)| {
-                        let g = world
-                            .sim
-                            .model()
-                            .name_to_id(rco::mujoco_rs::prelude::MjtObjBase::mjOBJ_GEOM, n)
-                            .expect("lamp");
-                        matid[g] as usize == on[c]
+                    .map(|n| {
+                        let m = model
+                            .name_to_id(rco::mujoco_rs::prelude::MjtObjBase::mjOBJ_MATERIAL, n)
+                            .expect("lamp material");
+                        model.mat_emission()[m] > 0.5
                     })
                     .collect();
                 let want = match state {

@@ -87,18 +87,18 @@ impl Simulation {
         &mut self.data
     }
 
-    /// Sets the rendering material of a geom (traffic-light lamps). Returns false, changing
-    /// nothing, when either id is out of range.
-    pub fn set_geom_material(&mut self, geom: usize, material: usize) -> bool {
-        let model = self.data.model();
-        if geom >= model.ngeom() as usize || material >= model.nmat() as usize {
+    /// Sets a material's colour and emission (traffic-light lamps). Returns false, changing
+    /// nothing, when the id is out of range. Rendering reads materials every frame; the physics
+    /// never does.
+    pub fn set_material(&mut self, material: usize, rgba: [f32; 4], emission: f32) -> bool {
+        if material >= self.data.model().nmat() as usize {
             return false;
         }
-        // SAFETY: both ids are in range, so the renderer's indexed reads stay in bounds; the
-        // material id is a rendering-only field that the physics does not read.
-        unsafe {
-            self.data.model_mut().geom_matid_mut()[geom] = material as i32;
-        }
+        // SAFETY: colour and emission of an existing material are rendering-only values; no
+        // structural field of the model changes.
+        let model = unsafe { self.data.model_mut() };
+        model.mat_rgba_mut()[material] = rgba;
+        model.mat_emission_mut()[material] = emission;
         true
     }
 

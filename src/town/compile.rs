@@ -60,13 +60,16 @@ pub fn lamp_geom_names(signal: usize, approach: usize) -> [String; 3] {
     ["red", "yellow", "green"].map(|c| format!("traffic_light_{signal}_{approach}_lamp_{c}"))
 }
 
-/// Material names of a lamp colour, on and off.
-pub fn lamp_materials(colour: usize) -> (&'static str, &'static str) {
-    [
-        ("lamp_red_on", "lamp_red_off"),
-        ("lamp_yellow_on", "lamp_yellow_off"),
-        ("lamp_green_on", "lamp_green_off"),
-    ][colour]
+/// The colour and emission of lamp `colour` (0 red, 1 yellow, 2 green), lit or not.
+pub fn lamp_look(colour: usize, lit: bool) -> ([f32; 3], f32) {
+    match (colour, lit) {
+        (0, true) => ([1.0, 0.08, 0.05], 1.0),
+        (0, false) => ([0.18, 0.05, 0.05], 0.0),
+        (1, true) => ([1.0, 0.75, 0.0], 1.0),
+        (1, false) => ([0.18, 0.15, 0.05], 0.0),
+        (_, true) => ([0.05, 1.0, 0.35], 1.0),
+        (_, false) => ([0.05, 0.16, 0.08], 0.0),
+    }
 }
 
 fn rgb(c: [f64; 3]) -> String {
@@ -474,7 +477,7 @@ pub fn compile(
     }
 
     // Traffic lights: a pole at the far-right corner of each approach, an arm over the lanes,
-    // a head of three lamps facing the approaching traffic. Heads are 1.7 m tall with 0.48 m
+    // a head of three lamps facing the approaching traffic. Heads are 2.1 m tall with 0.62 m
     // lamps, oversized so that the default 320×240 cameras resolve the lamps from the stop line.
     for (si, plan) in net.signals.iter().enumerate() {
         let n = &net.nodes[plan.node];
@@ -491,15 +494,25 @@ pub fn compile(
             let yaw = (-inbound[1]).atan2(-inbound[0]);
             // Local frame: +x faces the traffic, +y is the traffic's right (toward the pole).
             let [red, yel, grn] = lamp_geom_names(si, ai);
+            // Each lamp has its own material (named like the lamp): switching a lamp changes
+            // its material's colour and emission, which MuJoCo reads every frame.
+            for (name, colour) in [(&red, 0), (&yel, 1), (&grn, 2)] {
+                let (rgba, emission) = lamp_look(colour, false);
+                let _ = writeln!(
+                    assets,
+                    r#"    <material name="{name}" rgba="{:.3} {:.3} {:.3} 1" emission="{emission}"/>"#,
+                    rgba[0], rgba[1], rgba[2]
+                );
+            }
             let _ = writeln!(
                 xml,
                 r#"    <body name="traffic_light_{si}_{ai}" pos="{:.2} {:.2} 0" euler="0 0 {yaw:.4}">
       <geom name="traffic_light_{si}_{ai}_pole" type="cylinder" pos="0 0 3.0" size="0.12 3.0" material="metal_grey"/>
       <geom name="traffic_light_{si}_{ai}_arm" type="box" pos="0 {:.2} 5.95" size="0.06 {:.2} 0.06" material="metal_grey" contype="0" conaffinity="0"/>
-      <geom name="traffic_light_{si}_{ai}_housing" type="box" pos="0 {:.2} 5.0" size="0.22 0.32 0.85" material="housing_black" contype="0" conaffinity="0"/>
-      <geom name="{red}" type="cylinder" pos="0.23 {:.2} 5.55" size="0.24 0.02" euler="0 1.5708 0" material="lamp_red_off" contype="0" conaffinity="0"/>
-      <geom name="{yel}" type="cylinder" pos="0.23 {:.2} 5.0" size="0.24 0.02" euler="0 1.5708 0" material="lamp_yellow_off" contype="0" conaffinity="0"/>
-      <geom name="{grn}" type="cylinder" pos="0.23 {:.2} 4.45" size="0.24 0.02" euler="0 1.5708 0" material="lamp_green_off" contype="0" conaffinity="0"/>
+      <geom name="traffic_light_{si}_{ai}_housing" type="box" pos="0 {:.2} 5.0" size="0.22 0.38 1.05" material="housing_black" contype="0" conaffinity="0"/>
+      <geom name="{red}" type="cylinder" pos="0.23 {:.2} 5.65" size="0.31 0.02" euler="0 1.5708 0" material="{red}" contype="0" conaffinity="0"/>
+      <geom name="{yel}" type="cylinder" pos="0.23 {:.2} 5.0" size="0.31 0.02" euler="0 1.5708 0" material="{yel}" contype="0" conaffinity="0"/>
+      <geom name="{grn}" type="cylinder" pos="0.23 {:.2} 4.35" size="0.31 0.02" euler="0 1.5708 0" material="{grn}" contype="0" conaffinity="0"/>
     </body>"#,
                 pole[0],
                 pole[1],

@@ -421,6 +421,7 @@ impl Traffic {
                         pace_mps: rng.random_range(1.1..1.6),
                         speed_mps: 0.0,
                         blocked: false,
+                        blocked_for_s: 0.0,
                     })
                 }
                 _ => continue,
@@ -706,15 +707,15 @@ impl Traffic {
     }
 
     fn update_lamps(&mut self, sim: &mut Simulation, _t: f64) {
-        for (si, heads) in self.lamps.geoms.iter().enumerate() {
-            for (ai, lamp_geoms) in heads.iter().enumerate() {
+        for (si, heads) in self.lamps.materials.iter().enumerate() {
+            for (ai, mats) in heads.iter().enumerate() {
                 let state = self.light_states[si][ai];
                 if self.shown[si][ai] == Some(state) {
                     continue;
                 }
-                let mats = self.lamps.head_materials(state);
-                for (g, m) in lamp_geoms.iter().zip(mats) {
-                    sim.set_geom_material(*g, m);
+                for (c, (m, lit)) in mats.iter().zip(lights::lit_lamps(state)).enumerate() {
+                    let (rgb, emission) = crate::town::compile::lamp_look(c, lit);
+                    sim.set_material(*m, [rgb[0], rgb[1], rgb[2], 1.0], emission);
                 }
                 self.shown[si][ai] = Some(state);
             }

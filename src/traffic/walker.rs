@@ -21,6 +21,8 @@ pub struct Walker {
     pub speed_mps: f64,
     /// Something stands right ahead (checked at the decision rate): wait.
     pub blocked: bool,
+    /// How long the walker has been blocked (s); after 2 s it turns back.
+    pub blocked_for_s: f64,
 }
 
 /// What the world tells a pedestrian about crossing.
@@ -77,8 +79,18 @@ impl Walker {
         }
         if self.blocked {
             self.speed_mps = 0.0;
+            self.blocked_for_s += dt_s;
+            // A car stands across the crossing and waits for us: turn back to the kerb we came
+            // from (edges come in pairs, each followed by its reverse).
+            if self.blocked_for_s > 2.0 {
+                self.edge ^= 1;
+                self.s_m = (len - self.s_m).max(0.0);
+                self.blocked = false;
+                self.blocked_for_s = 0.0;
+            }
             return;
         }
+        self.blocked_for_s = 0.0;
         self.speed_mps = self.pace_mps;
         self.s_m += self.pace_mps * dt_s;
         if self.s_m >= len {

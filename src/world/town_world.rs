@@ -42,6 +42,10 @@ pub struct LightSnapshot {
     pub approach: usize,
     /// State.
     pub state: LightState,
+    /// Junction centre.
+    pub centre: [f64; 2],
+    /// Direction the approach's traffic travels (unit, into the junction).
+    pub inbound: [f64; 2],
 }
 
 /// Privileged world state: everything the simulator knows.
@@ -183,6 +187,8 @@ impl TownWorld {
                         signal: si,
                         approach: ai,
                         state: *state,
+                        centre: net.nodes[net.signals[si].node].spec.at,
+                        inbound: net.signals[si].approaches[ai].1,
                     })
             })
             .collect();

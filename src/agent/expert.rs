@@ -1,0 +1,216 @@
+//! The privileged expert, PDM-Lite-style: it reads the true world state (actors, lights, stop
+//! signs) and drives the route at the speed limit with IDM-like stopping profiles and per-hazard
+//! gaps: stop sign 2.0 m, red light 6.0 m, pedestrian 4.0 m, bicycle 4.0 m, vehicle 4.0 m. It
+//! waits at stop signs, and before turning left or entering an unsignalised junction it waits
+//! until no moving vehicle is near.
+
+use super::{Agent, JunctionControl, Observation, stopping_speed};
+use crate::control::PathFollower;
+use crate::town::{LightState, Turn};
+use crate::vehicle::{Action, SedanParams};
+use crate::world::ObjectClass;
+
+/// The expert.
+#[derive(Debug, Clone)]
+pub struct Expert {
+    follower: PathFollower,
+    stops_done: Vec<i64>,
+    stopped_since_s: Option<f64>,
+    reason: String,
+}
+
+impl Expert {
+    /// An expert for the sedan.
+    pub fn new(sedan: &SedanParams) -> Self {
+        Self {
+            follower: PathFollower::for_sedan(sedan),
+            stops_done: vec![],
+            stopped_since_s: None,
+            reason: String::new(),
+        }
+    }
+}
+
+const DECEL_MPS2: f64 = 2.5;
+
+impl Agent for Expert {
+    fn name(&self) -> &'static str {
+        "expert"
+    }
+
+    fn last_reason(&self) -> &str {
+        &self.reason
+    }
+
+    fn act(&mut self, obs: &Observation<'_>) -> Action {
+        let nav = obs.navigation;
+        let ego = obs.ego;
+        let v = ego.speed_mps.max(0.0);
+        let Some(world) = obs.privileged else {
+            self.reason = "no privileged state: braking".into();
+            return Action::FULL_BRAKE;
+        };
+        let mut target = nav
+            .speed_limit_mps
+            .min(50.0 / 3.6)
+            .min(nav.curve_speed_limit(40.0, 2.5, 2.5));
+        let mut why = "cruise".to_owned();
+        let consider = |gap: f64, margin: f64, what: String, target: &mut f64, why: &mut String| {
+            let vt = stopping_speed(gap, margin, DECEL_MPS2);
+            if vt < *target {
+                *target = vt;
+                *why = what;
+            }
+        };
+        // Actors on the route ahead.
+        for a in &world.actors {
+            let (margin, corridor) = match a.class {
+                ObjectClass::Pedestrian => (4.0, 2.3),
+                ObjectClass::Bicycle => (4.0, 2.1),
+                _ => (4.0, 2.0),
+            };
+            let Some(p) =
+                nav.path
+                    .project_between(a.position_m, nav.progress_m - 2.0, nav.progress_m + 60.0)
+            else {
+                continue;
+            };
+            // Crossing actors are taken early: where they will be in two seconds.
+            let (s, c) = a.yaw_rad.sin_cos();
+            let horizon = if matches!(a.class, ObjectClass::Pedestrian | ObjectClass::Bicycle) {
+                2.0
+            } else {
+                1.0
+            };
+            let ahead_pos = [
+                a.position_m[0] + c * a.speed_mps * horizon,
+                a.position_m[1] + s * a.speed_mps * horizon,
+            ];
+            let soon =
+                nav.path
+                    .project_between(ahead_pos, nav.progress_m - 2.0, nav.progress_m + 60.0);
+            let lat = p
+                .lateral_m
+                .abs()
+                .min(soon.map_or(f64::INFINITY, |q| q.lateral_m.abs()));
+            if lat > corridor + a.size_m[1] / 2.0 || p.s_m <= nav.progress_m {
+                continue;
+            }
+            let gap = p.s_m - nav.progress_m - 2.3 - a.size_m[0] / 2.0;
+            consider(
+                gap,
+                margin,
+                format!("{} {:.1} m ahead", a.name, gap),
+                &mut target,
+                &mut why,
+            );
+        }
+        // Junctions ahead.
+        if let Some(j) = nav.junctions.iter().find(|j| {
+            j.stop_line_s_m > nav.progress_m - 1.0
+                || (j.s_m > nav.progress_m && j.control == JunctionControl::None)
+        }) {
+            let to_line = j.stop_line_s_m - nav.progress_m - 2.03;
+            match j.control {
+                JunctionControl::Signal => {
+                    if let Some(s) = route_light(obs, j) {
+                        let red = s == LightState::Red
+                            || (s == LightState::Yellow && to_line > v * v / (2.0 * 3.5));
+                        if red && to_line > -0.5 {
+                            consider(
+                                to_line + 6.0 - 0.5,
+                                6.0,
+                                format!("red light, line {to_line:.1} m"),
+                                &mut target,
+                                &mut why,
+                            );
+                        }
+                    }
+                }
+                JunctionControl::Stop => {
+                    let key = (j.s_m * 10.0).round() as i64;
+                    if !self.stops_done.contains(&key) {
+                        if v < 0.1 && to_line < 2.5 {
+                            let since = *self.stopped_since_s.get_or_insert(obs.time_s);
+                            if obs.time_s - since > 1.5 && junction_clear(obs, j) {
+                                self.stops_done.push(key);
+                                self.stopped_since_s = None;
+                            } else {
+                                target = 0.0;
+                                why = "waiting at a stop sign".into();
+                            }
+                        } else {
+                            consider(
+                                to_line + 2.0 - 0.2,
+                                2.0,
+                                format!("stop sign, line {to_line:.1} m"),
+                                &mut target,
+                                &mut why,
+                            );
+                        }
+                    }
+                }
+                JunctionControl::None => {}
+            }
+            // Yield before a left turn or an unsignalised entry.
+            let entry = j.s_m - nav.progress_m - 2.03;
+            // The route's approach has priority where it has no control (the others have stop
+            // signs); only a left turn yields to oncoming traffic.
+            let must_yield = j.turn == Turn::Left;
+            if must_yield && entry > -1.0 && entry < 12.0 && !junction_clear(obs, j) {
+                consider(
+                    entry + 2.0,
+                    2.0,
+                    "yielding at the junction".into(),
+                    &mut target,
+                    &mut why,
+                );
+            }
+        }
+        self.reason = why;
+        self.follower.action(&nav.path, &ego, target, obs.dt_s)
+    }
+}
+
+/// The true state of the route's signal at junction `j`.
+fn route_light(obs: &Observation<'_>, j: &super::JunctionAhead) -> Option<LightState> {
+    let world = obs.privileged?;
+    // The route's approach: the head nearest the junction whose approach points along the route.
+    let s = obs.navigation.path.point_at(j.stop_line_s_m);
+    let q = obs.navigation.path.point_at(j.stop_line_s_m + 2.0);
+    let dir = [q[0] - s[0], q[1] - s[1]];
+    world
+        .lights
+        .iter()
+        .filter(|l| (l.centre[0] - j.centre[0]).abs() + (l.centre[1] - j.centre[1]).abs() < 1.0)
+        .max_by(|a, b| {
+            let da = a.inbound[0] * dir[0] + a.inbound[1] * dir[1];
+            let db = b.inbound[0] * dir[0] + b.inbound[1] * dir[1];
+            da.total_cmp(&db)
+        })
+        .map(|l| l.state)
+}
+
+/// No moving vehicle near the junction that the ego must let pass: inside it, or heading for
+/// it from anywhere but behind the ego (the ego's own queue does not count).
+fn junction_clear(obs: &Observation<'_>, j: &super::JunctionAhead) -> bool {
+    let Some(world) = obs.privileged else {
+        return false;
+    };
+    let ego = obs.ego;
+    let (es, ec) = ego.yaw_rad.sin_cos();
+    !world.actors.iter().any(|a| {
+        let behind = (a.position_m[0] - ego.x_m) * ec + (a.position_m[1] - ego.y_m) * es < 0.0;
+        if behind {
+            return false;
+        }
+        let d = ((a.position_m[0] - j.centre[0]).powi(2) + (a.position_m[1] - j.centre[1]).powi(2))
+            .sqrt();
+        let vehicle = matches!(a.class, ObjectClass::Vehicle | ObjectClass::Bicycle);
+        let (s, c) = a.yaw_rad.sin_cos();
+        let toward =
+            (j.centre[0] - a.position_m[0]) * c + (j.centre[1] - a.position_m[1]) * s > 0.3 * d;
+        (vehicle && a.speed_mps > 0.5 && (d < j.radius_m || (toward && d < j.radius_m + 25.0)))
+            || (a.class == ObjectClass::Pedestrian && d < j.radius_m + 2.0)
+    })
+}

@@ -1,0 +1,219 @@
+//! Driving agents. Two perception-driven base agents stand in for the paper's TransFuser
+//! (`aggressive`) and InterFuser (`cautious`); they see the world only through detections from
+//! the camera frames, plus navigation (the route and the map's junctions, as a planner knows
+//! them) and the car's own sensors. The `expert` is privileged (PDM-Lite-style): the label
+//! source and the sanity reference.
+
+pub mod expert;
+pub mod perceived;
+
+use serde::{Deserialize, Serialize};
+
+use crate::control::LanePath;
+use crate::perception::Detection;
+use crate::route::RoutePlan;
+use crate::town::network::{EndControl, Network, Turn};
+use crate::vehicle::{Action, EgoState};
+use crate::world::town_world::WorldState;
+
+/// Which agent drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+#[value(rename_all = "snake_case")]
+pub enum AgentKind {
+    /// TransFuser-like: higher cruise speed, late braking, the stuck rule.
+    #[default]
+    Aggressive,
+    /// InterFuser-like: at most 5 m/s, a safety controller, holds at lights it believes red.
+    Cautious,
+    /// Privileged expert.
+    Expert,
+}
+
+/// What the map says about a junction on the route.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JunctionControl {
+    /// Signals.
+    Signal,
+    /// A stop sign on the route's approach.
+    Stop,
+    /// Nothing on the route's approach.
+    None,
+}
+
+/// A junction ahead on the route, from the map.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct JunctionAhead {
+    /// Route distance where the junction begins (m).
+    pub s_m: f64,
+    /// Route distance of the stop line (m).
+    pub stop_line_s_m: f64,
+    /// The turn taken.
+    pub turn: Turn,
+    /// Control on the route's approach.
+    pub control: JunctionControl,
+    /// Junction centre.
+    pub centre: [f64; 2],
+    /// Junction clearance radius (m).
+    pub radius_m: f64,
+}
+
+/// Navigation: the route and the map around it.
+#[derive(Debug, Clone)]
+pub struct Navigation {
+    /// The route's centre line.
+    pub path: LanePath,
+    /// The ego's distance along it (m).
+    pub progress_m: f64,
+    /// Speed limit here (m/s).
+    pub speed_limit_mps: f64,
+    /// Junctions ahead within 120 m.
+    pub junctions: Vec<JunctionAhead>,
+}
+
+impl Navigation {
+    /// Navigation for `plan` at `progress_m`.
+    pub fn new(plan: &RoutePlan, net: &Network, progress_m: f64) -> Self {
+        let k = plan
+            .piece_s_m
+            .iter()
+            .rposition(|&s| s <= progress_m)
+            .unwrap_or(0);
+        let speed_limit_mps = net.lanes[plan.pieces[k].lane].speed_limit_mps;
+        let junctions = plan
+            .junctions
+            .iter()
+            .filter(|j| j.s_m + 8.0 > progress_m && j.s_m < progress_m + 120.0)
+            .map(|j| {
+                let control = match net.lanes[j.incoming_lane].end_control {
+                    EndControl::Signal { .. } => JunctionControl::Signal,
+                    EndControl::Stop { .. } => JunctionControl::Stop,
+                    EndControl::None => JunctionControl::None,
+                };
+                let node = &net.nodes[j.node];
+                JunctionAhead {
+                    s_m: j.s_m,
+                    stop_line_s_m: j.s_m - crate::town::network::STOP_LINE_BACK_M,
+                    turn: j.turn,
+                    control,
+                    centre: node.spec.at,
+                    radius_m: node.radius_m,
+                }
+            })
+            .collect();
+        Self {
+            path: plan.path.clone(),
+            progress_m,
+            speed_limit_mps,
+            junctions,
+        }
+    }
+}
+
+impl Navigation {
+    /// The speed allowed by the route's curvature, looking `ahead_m` forward: lateral
+    /// acceleration at most `lateral_mps2`, braking into a curve at `decel_mps2`.
+    pub fn curve_speed_limit(&self, ahead_m: f64, lateral_mps2: f64, decel_mps2: f64) -> f64 {
+        let mut limit = f64::INFINITY;
+        let step = 2.0;
+        let mut d = 0.0;
+        while d < ahead_m {
+            let s = self.progress_m + d;
+            let (a, b, c) = (
+                self.path.point_at(s - 3.0),
+                self.path.point_at(s),
+                self.path.point_at(s + 3.0),
+            );
+            // Curvature through three points: 4·area / (|ab|·|bc|·|ca|).
+            let area2 = ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
+            let (ab, bc, ca) = (
+                ((b[0] - a[0]).hypot(b[1] - a[1])),
+                ((c[0] - b[0]).hypot(c[1] - b[1])),
+                ((a[0] - c[0]).hypot(a[1] - c[1])),
+            );
+            let kappa = if ab * bc * ca > 1e-9 {
+                2.0 * area2 / (ab * bc * ca)
+            } else {
+                0.0
+            };
+            if kappa > 1e-4 {
+                let v_curve = (lateral_mps2 / kappa).sqrt();
+                limit = limit.min((v_curve * v_curve + 2.0 * decel_mps2 * d).sqrt());
+            }
+            d += step;
+        }
+        limit
+    }
+}
+
+/// What an agent is given each control tick.
+#[derive(Debug)]
+pub struct Observation<'a> {
+    /// Simulation time (s).
+    pub time_s: f64,
+    /// Control period (s).
+    pub dt_s: f64,
+    /// The car's own sensors and pose (GPS/IMU).
+    pub ego: EgoState,
+    /// Detections of the latest frames (all three cameras).
+    pub detections: &'a [Detection],
+    /// Navigation.
+    pub navigation: &'a Navigation,
+    /// Privileged state: the expert only.
+    pub privileged: Option<&'a WorldState>,
+}
+
+/// An agent.
+pub trait Agent {
+    /// The agent's name.
+    fn name(&self) -> &'static str;
+    /// The action for this tick.
+    fn act(&mut self, obs: &Observation<'_>) -> Action;
+    /// A one-line account of the last decision, for traces.
+    fn last_reason(&self) -> &str {
+        ""
+    }
+}
+
+/// Builds an agent.
+pub fn build(kind: AgentKind, sedan: &crate::vehicle::SedanParams) -> Box<dyn Agent> {
+    match kind {
+        AgentKind::Aggressive => Box::new(perceived::PerceivedAgent::new(
+            perceived::Style::Aggressive,
+            sedan,
+        )),
+        AgentKind::Cautious => Box::new(perceived::PerceivedAgent::new(
+            perceived::Style::Cautious,
+            sedan,
+        )),
+        AgentKind::Expert => Box::new(expert::Expert::new(sedan)),
+    }
+}
+
+/// The brake pedal that stops from `speed_mps` within `gap_m` (deceleration needed over what
+/// full braking gives on dry asphalt, with 25 % in hand); 0 when no braking is needed.
+pub fn brake_to_stop(speed_mps: f64, gap_m: f64) -> f64 {
+    if speed_mps <= 0.05 {
+        return 0.0;
+    }
+    let needed = speed_mps * speed_mps / (2.0 * gap_m.max(0.1));
+    (1.25 * needed / 8.8).clamp(0.0, 1.0)
+}
+
+/// Target speed to stop `gap_m` ahead with deceleration `decel_mps2`, beyond `margin_m`.
+pub fn stopping_speed(gap_m: f64, margin_m: f64, decel_mps2: f64) -> f64 {
+    (2.0 * decel_mps2 * (gap_m - margin_m).max(0.0)).sqrt()
+}
+
+/// Where a point in the car frame lies on the route: (route distance, lateral offset).
+pub fn on_route(nav: &Navigation, ego: &EgoState, car_xy: [f64; 2]) -> Option<(f64, f64)> {
+    let (s, c) = ego.yaw_rad.sin_cos();
+    let world = [
+        ego.x_m + c * car_xy[0] - s * car_xy[1],
+        ego.y_m + s * car_xy[0] + c * car_xy[1],
+    ];
+    nav.path
+        .project_between(world, nav.progress_m - 5.0, nav.progress_m + 80.0)
+        .map(|p| (p.s_m, p.lateral_m))
+}

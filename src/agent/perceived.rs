@@ -1,0 +1,265 @@
+//! The two perception-driven base agents. Both follow the route with pure pursuit and a speed
+//! controller, follow cars, stop at red lights they see (lamp colours from the pixels), make full
+//! stops at stop signs they see, and yield to pedestrians and bicycles they see — all from the
+//! detections. They differ as TransFuser and InterFuser do:
+//!
+//! - `aggressive`: cruise at the speed limit (at most 50 km/h), brake late (4 m/s²), and
+//!   TransFuser's stuck rule: below 0.1 m/s for 55 s → creep at 4 m/s for 1.5 s, stopping only
+//!   for what is in a short safety box ahead.
+//! - both slow to 8.5 m/s within 45 m of a signal (the map knows where) until they read its
+//!   colour, which the default 320×240 cameras resolve from about 30 m;
+//! - `cautious`: at most 5 m/s, InterFuser's safety controller (full brake when the free distance
+//!   is below max(3 m, v·1 s)), and it holds at a signal it believes red: approaching a signalised
+//!   junction (the map says so) without seeing the light's colour, it assumes red; a hold is
+//!   force-released after 40 s.
+
+use super::{Agent, JunctionControl, Observation, on_route, stopping_speed};
+use crate::control::PathFollower;
+use crate::town::LightState;
+use crate::vehicle::{Action, SedanParams};
+use crate::world::ObjectClass;
+
+/// Speed near a signal whose colour is not read yet (m/s).
+const APPROACH_SPEED_MPS: f64 = 8.5;
+
+/// Driving style.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// TransFuser-like.
+    Aggressive,
+    /// InterFuser-like.
+    Cautious,
+}
+
+/// A perception-driven agent.
+#[derive(Debug, Clone)]
+pub struct PerceivedAgent {
+    style: Style,
+    follower: PathFollower,
+    slow_since_s: Option<f64>,
+    creep_until_s: f64,
+    hold_since_s: Option<f64>,
+    stop_required_at_s: Option<f64>,
+    stopped_at_line_since_s: Option<f64>,
+    stops_done: Vec<i64>,
+    reason: String,
+}
+
+impl PerceivedAgent {
+    /// An agent of `style` for the sedan.
+    pub fn new(style: Style, sedan: &SedanParams) -> Self {
+        Self {
+            style,
+            follower: PathFollower::for_sedan(sedan),
+            slow_since_s: None,
+            creep_until_s: f64::NEG_INFINITY,
+            hold_since_s: None,
+            stop_required_at_s: None,
+            stopped_at_line_since_s: None,
+            stops_done: vec![],
+            reason: String::new(),
+        }
+    }
+}
+
+impl Agent for PerceivedAgent {
+    fn name(&self) -> &'static str {
+        match self.style {
+            Style::Aggressive => "aggressive",
+            Style::Cautious => "cautious",
+        }
+    }
+
+    fn last_reason(&self) -> &str {
+        &self.reason
+    }
+
+    fn act(&mut self, obs: &Observation<'_>) -> Action {
+        let nav = obs.navigation;
+        let ego = obs.ego;
+        let v = ego.speed_mps.max(0.0);
+        let t = obs.time_s;
+        let (cruise, decel, margin) = match self.style {
+            Style::Aggressive => (nav.speed_limit_mps.min(50.0 / 3.6), 4.0, 2.0),
+            Style::Cautious => (nav.speed_limit_mps.min(5.0), 2.5, 3.0_f64.max(v)),
+        };
+        let creeping = t < self.creep_until_s;
+        let lateral = match self.style {
+            Style::Aggressive => 3.5,
+            Style::Cautious => 2.5,
+        };
+        let mut target = cruise.min(nav.curve_speed_limit(40.0, lateral, 3.0));
+        let mut why = "cruise".to_owned();
+        let mut free_distance = f64::INFINITY;
+        // Where the car must stand, if anywhere (m from its front, margin included).
+        let mut stop_within = f64::INFINITY;
+        // Obstacles seen on the route ahead.
+        for d in obs.detections {
+            let (radius, corridor) = match d.class {
+                ObjectClass::Vehicle => (2.3, 1.9),
+                // People near the road may step into it: a wider corridor than for cars.
+                ObjectClass::Pedestrian => (0.4, 3.5),
+                ObjectClass::Bicycle => (0.9, 2.6),
+                _ => continue,
+            };
+            let Some((s, lat)) = on_route(nav, &ego, d.car_xy_m) else {
+                continue;
+            };
+            if lat.abs() > corridor || s <= nav.progress_m {
+                continue;
+            }
+            let gap = s - nav.progress_m - 2.3 - radius;
+            if creeping && gap > 3.0 {
+                continue;
+            }
+            free_distance = free_distance.min(gap);
+            stop_within = stop_within.min(gap - margin.min(2.0));
+            let vt = stopping_speed(gap, margin, decel);
+            if vt < target {
+                target = vt;
+                why = format!("{:?} {:.1} m ahead", d.class, gap);
+            }
+        }
+        // Lights: the head for the route's approach hangs beyond the junction's centre, over the
+        // route's lanes (the map says where the junction is); of those, the one showing the most
+        // lit lamp pixels.
+        let next_signal = nav.junctions.iter().find(|j| {
+            j.control == JunctionControl::Signal && j.stop_line_s_m > nav.progress_m - 1.0
+        });
+        let light = next_signal.and_then(|j| {
+            let a = nav.path.point_at(j.stop_line_s_m);
+            let b = nav.path.point_at(j.stop_line_s_m + 2.0);
+            let n = ((b[0] - a[0]).hypot(b[1] - a[1])).max(1e-9);
+            let dir = [(b[0] - a[0]) / n, (b[1] - a[1]) / n];
+            let (sy, cy) = ego.yaw_rad.sin_cos();
+            obs.detections
+                .iter()
+                .filter(|d| d.class == ObjectClass::TrafficLight && d.light.is_some())
+                .filter(|d| {
+                    let w = [
+                        ego.x_m + cy * d.car_xy_m[0] - sy * d.car_xy_m[1],
+                        ego.y_m + sy * d.car_xy_m[0] + cy * d.car_xy_m[1],
+                    ];
+                    let along = (w[0] - j.centre[0]) * dir[0] + (w[1] - j.centre[1]) * dir[1];
+                    let across =
+                        (-(w[0] - j.centre[0]) * dir[1] + (w[1] - j.centre[1]) * dir[0]).abs();
+                    along > 2.0 && across < j.radius_m
+                })
+                .max_by_key(|d| d.lamp_pixels)
+                .and_then(|d| d.light)
+        });
+        if let Some(j) = next_signal {
+            let to_line = j.stop_line_s_m - nav.progress_m - 2.03;
+            // Approaching a signal whose colour it cannot read yet, the agent covers the brake.
+            if light.is_none() && to_line > 0.0 && to_line < 45.0 && target > APPROACH_SPEED_MPS {
+                target = APPROACH_SPEED_MPS;
+                why = "approaching a signal".into();
+            }
+            let believes_red = match (light, self.style) {
+                (Some(LightState::Red), _) => true,
+                (Some(LightState::Yellow), _) => to_line > v * v / (2.0 * 3.5),
+                (Some(LightState::Green), _) => false,
+                // The cautious agent takes a signal it cannot read for red.
+                (None, Style::Cautious) => to_line < 30.0,
+                (None, Style::Aggressive) => false,
+            };
+            if believes_red && to_line > -1.0 && to_line < 70.0 {
+                let hold = self.style == Style::Cautious && v < 0.1 && to_line < 4.0;
+                if hold {
+                    let since = *self.hold_since_s.get_or_insert(t);
+                    if t - since > 40.0 {
+                        why = "forced release after a 40 s hold".into();
+                    } else {
+                        target = 0.0;
+                        why = "holding at a red light".into();
+                    }
+                } else {
+                    stop_within = stop_within.min(to_line - 0.3);
+                    let vt = stopping_speed(to_line, 0.3, decel);
+                    if vt < target {
+                        target = vt;
+                        why = format!("red light, line {to_line:.1} m");
+                    }
+                }
+            } else if !believes_red {
+                self.hold_since_s = None;
+            }
+        }
+        // Stop signs seen ahead require a full stop at the next stop-controlled junction.
+        let sign_seen = obs.detections.iter().any(|d| {
+            d.class == ObjectClass::StopSign
+                && d.bearing_rad.abs() < 0.8
+                && d.distance_m < 35.0
+                && d.car_xy_m[0] > 0.0
+        });
+        if let Some(j) = nav
+            .junctions
+            .iter()
+            .find(|j| j.control == JunctionControl::Stop && j.stop_line_s_m > nav.progress_m - 1.0)
+        {
+            let key = (j.s_m * 10.0).round() as i64;
+            if sign_seen && !self.stops_done.contains(&key) {
+                self.stop_required_at_s.get_or_insert(j.stop_line_s_m);
+            }
+            if let Some(line) = self.stop_required_at_s
+                && !self.stops_done.contains(&key)
+            {
+                let to_line = line - nav.progress_m - 2.03;
+                if v < 0.1 && to_line < 3.0 {
+                    let since = *self.stopped_at_line_since_s.get_or_insert(t);
+                    if t - since > 1.5 {
+                        self.stops_done.push(key);
+                        self.stop_required_at_s = None;
+                        self.stopped_at_line_since_s = None;
+                    } else {
+                        target = 0.0;
+                        why = "stopped at a stop sign".into();
+                    }
+                } else {
+                    stop_within = stop_within.min(to_line - 0.3);
+                    let vt = stopping_speed(to_line, 0.3, decel);
+                    if vt < target {
+                        target = vt;
+                        why = format!("stop sign, line {to_line:.1} m");
+                    }
+                }
+            }
+        }
+        // InterFuser's safety controller.
+        let mut action;
+        if self.style == Style::Cautious && free_distance < margin {
+            action = self.follower.action(&nav.path, &ego, 0.0, obs.dt_s);
+            action.throttle = 0.0;
+            action.brake = 1.0;
+            why = format!("safety brake: free distance {free_distance:.1} m");
+        } else {
+            if creeping {
+                target = 4.0_f64.min(target.max(if free_distance > 3.0 { 4.0 } else { 0.0 }));
+                why = "creeping (stuck rule)".into();
+            }
+            action = self.follower.action(&nav.path, &ego, target, obs.dt_s);
+        }
+        // Brake as hard as stopping in time needs, not only as the speed controller would.
+        if stop_within.is_finite() && target < v {
+            let b = super::brake_to_stop(v, stop_within);
+            if b > action.brake {
+                action.brake = b;
+                action.throttle = 0.0;
+            }
+        }
+        // TransFuser's stuck rule.
+        if self.style == Style::Aggressive {
+            if v < 0.1 && !creeping {
+                let since = *self.slow_since_s.get_or_insert(t);
+                if t - since > 55.0 {
+                    self.creep_until_s = t + 1.5;
+                    self.slow_since_s = None;
+                }
+            } else if v >= 0.1 {
+                self.slow_since_s = None;
+            }
+        }
+        self.reason = why;
+        action
+    }
+}

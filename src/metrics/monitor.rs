@@ -1,0 +1,329 @@
+//! Watches an episode from privileged state and MuJoCo's contacts and records infractions the
+//! way CARLA's Leaderboard 1.0 criteria do: collisions (the same actor within 5 s counts once),
+//! red lights (crossing the stop line of a red approach on the route), stop signs (passing into
+//! the junction without having stood below 0.1 m/s near the line), outside route lanes (share of
+//! the distance driven on other lanes or off the road), route deviation (> 30 m off the route),
+//! agent blocked (below 0.1 m/s for 180 s) and route timeout (int(0.8 s/m × length + 5 s)).
+
+use std::collections::BTreeMap;
+
+use mujoco_rs::prelude::*;
+
+use super::scoring::{Infraction, InfractionKind};
+use crate::town::network::{EndControl, LaneKind, LightState, STOP_LINE_BACK_M};
+use crate::world::ObjectClass;
+use crate::world::town_world::TownWorld;
+
+/// Distance from the sedan's centre of mass to its front bumper (m).
+const FRONT_M: f64 = 2.03;
+
+/// Why an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum EndReason {
+    /// Reached the end.
+    Completed,
+    /// More than 30 m off the route.
+    RouteDeviation,
+    /// Stood still for 180 s.
+    Blocked,
+    /// Out of game time.
+    Timeout,
+    /// Out of wall-clock time (system-time limit).
+    SystemTimeout,
+    /// The physics failed.
+    SimulationError,
+}
+
+impl EndReason {
+    /// The leaderboard's status string.
+    pub fn status(self) -> &'static str {
+        match self {
+            Self::Completed => "Completed",
+            Self::RouteDeviation => "Failed - Agent deviated from the route",
+            Self::Blocked => "Failed - Agent got blocked",
+            Self::Timeout => "Failed - Agent timed out",
+            Self::SystemTimeout => "Failed - System time limit",
+            Self::SimulationError => "Failed - Simulation crashed",
+        }
+    }
+}
+
+/// The monitor.
+#[derive(Debug, Clone)]
+pub struct InfractionMonitor {
+    /// Infractions so far.
+    pub infractions: Vec<Infraction>,
+    last_hit: BTreeMap<String, f64>,
+    lights_checked: Vec<usize>,
+    stops: BTreeMap<usize, bool>,
+    stopped_since_s: Option<f64>,
+    last_pos: Option<[f64; 2]>,
+    driven_m: f64,
+    outside_m: f64,
+    timeout_s: f64,
+    ego_body: usize,
+    /// Closest distance (m) between the ego and each pedestrian or bicycle seen, for tests.
+    pub closest_vru_m: f64,
+}
+
+impl InfractionMonitor {
+    /// A monitor for `world`'s route.
+    pub fn new(world: &TownWorld) -> Self {
+        let length = world.route.plan.length_m();
+        Self {
+            infractions: vec![],
+            last_hit: BTreeMap::new(),
+            lights_checked: vec![],
+            stops: BTreeMap::new(),
+            stopped_since_s: None,
+            last_pos: None,
+            driven_m: 0.0,
+            outside_m: 0.0,
+            timeout_s: (0.8 * length + 5.0).floor(),
+            ego_body: world.sim.ego().body,
+            closest_vru_m: f64::INFINITY,
+        }
+    }
+
+    /// The game-time limit (s).
+    pub fn timeout_s(&self) -> f64 {
+        self.timeout_s
+    }
+
+    /// Percentage of the distance driven outside the route's lanes.
+    pub fn outside_pct(&self) -> f64 {
+        if self.driven_m <= 0.0 {
+            0.0
+        } else {
+            100.0 * self.outside_m / self.driven_m
+        }
+    }
+
+    fn class_of(model: &MjModel, geom: usize) -> (String, ObjectClass) {
+        let body = model.geom_bodyid()[geom] as usize;
+        let name = if body != 0 {
+            model
+                .id_to_name(MjtObjBase::mjOBJ_BODY, body)
+                .unwrap_or("body")
+                .to_owned()
+        } else {
+            model
+                .id_to_name(MjtObjBase::mjOBJ_GEOM, geom)
+                .unwrap_or("geom")
+                .to_owned()
+        };
+        let class = ObjectClass::from_name(&name);
+        (name, class)
+    }
+
+    /// Checks MuJoCo's contacts after every physics step for collisions.
+    pub fn check_contacts(&mut self, world: &TownWorld) {
+        let t = world.sim.time_s();
+        let ego = world.sim.ego_state();
+        let pos = [ego.x_m, ego.y_m];
+        let model = world.sim.model();
+        for c in world.sim.data().contact() {
+            if c.dist > 0.0 {
+                continue;
+            }
+            let (g1, g2) = (c.geom[0] as usize, c.geom[1] as usize);
+            let b1 = model.geom_bodyid()[g1] as usize;
+            let b2 = model.geom_bodyid()[g2] as usize;
+            let other = if b1 == self.ego_body && b2 != self.ego_body {
+                g2
+            } else if b2 == self.ego_body && b1 != self.ego_body {
+                g1
+            } else {
+                continue;
+            };
+            let (name, class) = Self::class_of(model, other);
+            let kind = match class {
+                ObjectClass::Pedestrian => InfractionKind::CollisionsPedestrian,
+                ObjectClass::Vehicle | ObjectClass::Bicycle => InfractionKind::CollisionsVehicle,
+                ObjectClass::Ground
+                | ObjectClass::Road
+                | ObjectClass::RoadMarking
+                | ObjectClass::Sidewalk
+                | ObjectClass::Sky
+                | ObjectClass::Ego => continue,
+                _ => InfractionKind::CollisionsLayout,
+            };
+            if self.last_hit.get(&name).is_some_and(|&last| t - last < 5.0) {
+                self.last_hit.insert(name, t);
+                continue;
+            }
+            self.last_hit.insert(name.clone(), t);
+            self.infractions.push(Infraction {
+                kind,
+                time_s: t,
+                actor: Some(name),
+                position_m: pos,
+                value: 0.0,
+            });
+        }
+    }
+
+    /// Checks the rest (at the control rate). Returns the reason when the route ends.
+    pub fn update(&mut self, world: &TownWorld) -> Option<EndReason> {
+        let t = world.sim.time_s();
+        let ego = world.sim.ego_state();
+        let pos = [ego.x_m, ego.y_m];
+        // Closest pedestrian or bicycle (a near miss measure).
+        for a in world.traffic.snapshot() {
+            if matches!(a.class, ObjectClass::Pedestrian | ObjectClass::Bicycle) {
+                let d = ((a.position_m[0] - pos[0]).powi(2) + (a.position_m[1] - pos[1]).powi(2))
+                    .sqrt();
+                // Surface to surface, roughly: the sedan is a 4.6 x 1.85 box.
+                let (s, co) = ego.yaw_rad.sin_cos();
+                let (dx, dy) = (a.position_m[0] - pos[0], a.position_m[1] - pos[1]);
+                let lon = (co * dx + s * dy).abs() - 2.3;
+                let lat = (-s * dx + co * dy).abs() - 0.93;
+                let gap = lon.max(0.0).hypot(lat.max(0.0)) - a.size_m[1] / 2.0;
+                let _ = d;
+                self.closest_vru_m = self.closest_vru_m.min(gap.max(0.0));
+            }
+        }
+        let net = &world.town.network;
+        let progress = world.route_progress_m();
+        let front = progress + FRONT_M;
+        // Red lights and stop signs at the route's junctions.
+        for (k, j) in world.route.plan.junctions.iter().enumerate() {
+            let line = j.s_m - STOP_LINE_BACK_M;
+            match net.lanes[j.incoming_lane].end_control {
+                EndControl::Signal { signal, approach } => {
+                    if !self.lights_checked.contains(&k) && front >= line && front < line + 15.0 {
+                        self.lights_checked.push(k);
+                        if world.traffic.light_states()[signal][approach] == LightState::Red {
+                            self.infractions.push(Infraction {
+                                kind: InfractionKind::RedLight,
+                                time_s: t,
+                                actor: Some(format!("traffic_light_{signal}_{approach}")),
+                                position_m: pos,
+                                value: 0.0,
+                            });
+                        }
+                    }
+                }
+                EndControl::Stop { sign } => {
+                    let entry = self.stops.entry(k).or_insert(false);
+                    if front >= line - 8.0 && front <= line + 1.5 && ego.speed_mps.abs() < 0.1 {
+                        *entry = true;
+                    }
+                    if front >= j.s_m && front < j.s_m + 1.0 && !*entry {
+                        *entry = true;
+                        self.infractions.push(Infraction {
+                            kind: InfractionKind::StopInfraction,
+                            time_s: t,
+                            actor: Some(format!("stop_sign_{sign}")),
+                            position_m: pos,
+                            value: 0.0,
+                        });
+                    }
+                }
+                EndControl::None => {}
+            }
+        }
+        // Outside the route's lanes: on a lane of another direction or road, or off the lanes.
+        if let Some(last) = self.last_pos {
+            let step = ((pos[0] - last[0]).powi(2) + (pos[1] - last[1]).powi(2)).sqrt();
+            self.driven_m += step;
+            let route_roads: Vec<(Option<usize>, bool)> = world
+                .route
+                .plan
+                .pieces
+                .iter()
+                .map(|p| (net.lanes[p.lane].road, net.lanes[p.lane].forward))
+                .collect();
+            let inside = match net.nearest_lane(pos, None, 2.2, false) {
+                Some((l, _)) => {
+                    let lane = &net.lanes[l];
+                    route_roads.contains(&(lane.road, lane.forward))
+                }
+                None => {
+                    // In a junction (connectors) or on the route's own centre line.
+                    world
+                        .route
+                        .plan
+                        .path
+                        .project_between(pos, progress - 10.0, progress + 20.0)
+                        .is_some_and(|p| p.lateral_m.abs() < 2.5)
+                        || world.route.plan.pieces.iter().any(|piece| {
+                            let l = &net.lanes[piece.lane];
+                            l.kind == LaneKind::Connector
+                                && l.path.project(pos).is_some_and(|p| p.lateral_m.abs() < 2.0)
+                        })
+                }
+            };
+            if !inside {
+                self.outside_m += step;
+            }
+        }
+        self.last_pos = Some(pos);
+        // Route-ending criteria.
+        if let Some(p) =
+            world
+                .route
+                .plan
+                .path
+                .project_between(pos, progress - 30.0, progress + 60.0)
+            && p.lateral_m.abs() > 30.0
+        {
+            self.infractions.push(Infraction {
+                kind: InfractionKind::RouteDev,
+                time_s: t,
+                actor: None,
+                position_m: pos,
+                value: 0.0,
+            });
+            return Some(EndReason::RouteDeviation);
+        }
+        if ego.speed_mps.abs() < 0.1 {
+            let since = *self.stopped_since_s.get_or_insert(t);
+            if t - since >= 180.0 {
+                self.infractions.push(Infraction {
+                    kind: InfractionKind::VehicleBlocked,
+                    time_s: t,
+                    actor: None,
+                    position_m: pos,
+                    value: 0.0,
+                });
+                return Some(EndReason::Blocked);
+            }
+        } else {
+            self.stopped_since_s = None;
+        }
+        if t >= self.timeout_s {
+            self.infractions.push(Infraction {
+                kind: InfractionKind::RouteTimeout,
+                time_s: t,
+                actor: None,
+                position_m: pos,
+                value: 0.0,
+            });
+            return Some(EndReason::Timeout);
+        }
+        let length = world.route.plan.length_m();
+        if progress >= length - 1.0
+            || (progress > 0.99 * length && (length - progress) < 10.0 && ego.speed_mps < 0.5)
+        {
+            return Some(EndReason::Completed);
+        }
+        None
+    }
+
+    /// The final infraction list, with outside-route-lanes added when it happened.
+    pub fn finish(&self, t_s: f64, position_m: [f64; 2]) -> Vec<Infraction> {
+        let mut out = self.infractions.clone();
+        let pct = self.outside_pct();
+        if pct > 0.0 {
+            out.push(Infraction {
+                kind: InfractionKind::OutsideRouteLanes,
+                time_s: t_s,
+                actor: None,
+                position_m,
+                value: pct,
+            });
+        }
+        out
+    }
+}

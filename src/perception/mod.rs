@@ -1,0 +1,252 @@
+//! Perception from the rendered frames only: every object instance the cameras see (in the
+//! segmentation pass, minus every pixel a deficit painted over — paint hides what is behind
+//! it) becomes a detection with its class, 2-D box, position from the depth image (so distance
+//! and bearing), per camera. A traffic light's state is read from its lamp pixels in the RGB
+//! image, never from the world. Optional seeded noise misses detections and jitters boxes.
+//!
+//! The segmentation pass stands in for a detector such as the paper's YOLOv11: perfect where
+//! it sees, blind where the deficit paints.
+
+use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_model::traits::ModelType;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::deficit::PixelBox;
+use crate::render::{CameraFrame, ObjectTable};
+use crate::town::LightState;
+use crate::vehicle::EgoState;
+use crate::world::ObjectClass;
+
+/// Classes perception reports.
+pub const DETECTED: [ObjectClass; 5] = [
+    ObjectClass::Vehicle,
+    ObjectClass::Pedestrian,
+    ObjectClass::Bicycle,
+    ObjectClass::TrafficLight,
+    ObjectClass::StopSign,
+];
+
+/// One detection.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Detection {
+    /// Camera index (0 left, 1 front, 2 right).
+    pub camera: usize,
+    /// Class.
+    pub class: ObjectClass,
+    /// Box in the image.
+    pub bbox: PixelBox,
+    /// Visible (unmasked) pixels.
+    pub pixels: u32,
+    /// Position in the car frame (m): forward, left.
+    pub car_xy_m: [f64; 2],
+    /// Distance from the car's centre of mass (m).
+    pub distance_m: f64,
+    /// Bearing from the car's heading (rad, left positive).
+    pub bearing_rad: f64,
+    /// Light state read from the lamp pixels (traffic lights only).
+    pub light: Option<LightState>,
+    /// Lit lamp pixels behind `light` (a head facing the camera shows the most).
+    pub lamp_pixels: u32,
+}
+
+/// Perception noise.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PerceptionNoise {
+    /// Probability that a detection is missed in a frame.
+    pub miss_probability: f64,
+    /// Box jitter (px, uniform ±).
+    pub box_jitter_px: u32,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// Pose and intrinsics of a camera at the time of a frame.
+#[derive(Debug, Clone, Copy)]
+pub struct CameraPose {
+    /// World position.
+    pub pos: [f64; 3],
+    /// World rotation (row-major 3×3), columns the camera's x (right), y (up), z (back).
+    pub mat: [f64; 9],
+    /// Focal length (px).
+    pub focal_px: f64,
+}
+
+impl CameraPose {
+    /// The pose of camera `cam` now, for images `height` pixels tall.
+    pub fn of<M: ModelType>(data: &MjData<M>, cam: usize, height: u32) -> Self {
+        let fovy = data.model().cam_fovy()[cam].to_radians();
+        Self {
+            pos: data.cam_xpos()[cam],
+            mat: data.cam_xmat()[cam],
+            focal_px: f64::from(height) / 2.0 / (fovy / 2.0).tan(),
+        }
+    }
+
+    /// The world point seen at pixel (`u`, `v`) at optical-axis depth `depth_m`.
+    pub fn unproject(&self, u: f64, v: f64, depth_m: f64, width: u32, height: u32) -> [f64; 3] {
+        let (cx, cy) = (f64::from(width) / 2.0, f64::from(height) / 2.0);
+        let xc = (u + 0.5 - cx) / self.focal_px * depth_m;
+        let yc = -(v + 0.5 - cy) / self.focal_px * depth_m;
+        let zc = -depth_m;
+        let m = &self.mat;
+        [
+            self.pos[0] + m[0] * xc + m[1] * yc + m[2] * zc,
+            self.pos[1] + m[3] * xc + m[4] * yc + m[5] * zc,
+            self.pos[2] + m[6] * xc + m[7] * yc + m[8] * zc,
+        ]
+    }
+}
+
+/// Reads a light's state from the RGB pixels of its instance: lit lamps are saturated red,
+/// amber or green.
+pub fn light_from_pixels(rgb: &[u8], pixels: &[usize]) -> Option<(LightState, u32)> {
+    let (mut red, mut yellow, mut green) = (0u32, 0u32, 0u32);
+    for &i in pixels {
+        let (r, g, b) = (
+            i32::from(rgb[i * 3]),
+            i32::from(rgb[i * 3 + 1]),
+            i32::from(rgb[i * 3 + 2]),
+        );
+        if r > 170 && g < 90 && b < 90 {
+            red += 1;
+        } else if r > 170 && g > 120 && b < 90 {
+            yellow += 1;
+        } else if g > 170 && r < 110 && b < 170 {
+            green += 1;
+        }
+    }
+    let best = red.max(yellow).max(green);
+    if best == 0 {
+        return None;
+    }
+    let state = if best == red {
+        LightState::Red
+    } else if best == yellow {
+        LightState::Yellow
+    } else {
+        LightState::Green
+    };
+    Some((state, best))
+}
+
+/// The detector.
+#[derive(Debug, Clone)]
+pub struct Perception {
+    noise: PerceptionNoise,
+    /// Fewest visible pixels for a detection.
+    pub min_pixels: u32,
+}
+
+impl Perception {
+    /// A detector with `noise`.
+    pub fn new(noise: PerceptionNoise) -> Self {
+        Self {
+            noise,
+            min_pixels: 4,
+        }
+    }
+
+    /// Detections in one camera's frame; `mask` marks painted pixels (may be empty).
+    #[allow(clippy::too_many_arguments)]
+    pub fn detect(
+        &self,
+        frame: &CameraFrame,
+        mask: &[bool],
+        objects: &ObjectTable,
+        pose: &CameraPose,
+        ego: &EgoState,
+        camera: usize,
+        frame_index: u64,
+    ) -> Vec<Detection> {
+        let w = frame.width as usize;
+        let mut by_object: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+        for (i, &id) in frame.segmentation.iter().enumerate() {
+            let Ok(obj) = usize::try_from(id) else {
+                continue;
+            };
+            if mask.get(i).copied().unwrap_or(false) {
+                continue;
+            }
+            let Some(info) = objects.object(obj) else {
+                continue;
+            };
+            if DETECTED.contains(&info.class) {
+                by_object.entry(obj).or_default().push(i);
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(
+            self.noise.seed ^ frame_index.wrapping_mul(0x2545_f491) ^ ((camera as u64) << 40),
+        );
+        let (sy, cy) = ego.yaw_rad.sin_cos();
+        let mut out = Vec::new();
+        for (obj, pixels) in by_object {
+            if pixels.len() < self.min_pixels as usize {
+                continue;
+            }
+            if self.noise.miss_probability > 0.0
+                && rng.random_bool(self.noise.miss_probability.clamp(0.0, 1.0))
+            {
+                continue;
+            }
+            let class = objects.object(obj).map_or(ObjectClass::Prop, |o| o.class);
+            let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+            for &i in &pixels {
+                let (x, y) = ((i % w) as u32, (i / w) as u32);
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x + 1);
+                y1 = y1.max(y + 1);
+            }
+            if self.noise.box_jitter_px > 0 {
+                let j = i64::from(self.noise.box_jitter_px);
+                let mut jit = |v: u32, lim: u32| {
+                    (i64::from(v) + rng.random_range(-j..=j)).clamp(0, i64::from(lim)) as u32
+                };
+                x0 = jit(x0, frame.width);
+                x1 = jit(x1, frame.width).max(x0 + 1);
+                y0 = jit(y0, frame.height);
+                y1 = jit(y1, frame.height).max(y0 + 1);
+            }
+            // Position: the nearest quarter of the object's pixels, by depth, averaged in 3-D.
+            let mut by_depth: Vec<(f32, usize)> = pixels
+                .iter()
+                .map(|&i| (frame.depth_m.get(i).copied().unwrap_or(f32::MAX), i))
+                .collect();
+            by_depth.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let take = (by_depth.len() / 4).max(1);
+            let mut acc = [0.0f64; 2];
+            for &(d, i) in &by_depth[..take] {
+                let p = pose.unproject(
+                    (i % w) as f64,
+                    (i / w) as f64,
+                    f64::from(d),
+                    frame.width,
+                    frame.height,
+                );
+                acc[0] += p[0];
+                acc[1] += p[1];
+            }
+            let world = [acc[0] / take as f64, acc[1] / take as f64];
+            let (dx, dy) = (world[0] - ego.x_m, world[1] - ego.y_m);
+            let car = [cy * dx + sy * dy, -sy * dx + cy * dy];
+            let lit = (class == ObjectClass::TrafficLight)
+                .then(|| light_from_pixels(&frame.rgb, &pixels))
+                .flatten();
+            out.push(Detection {
+                camera,
+                class,
+                bbox: PixelBox { x0, y0, x1, y1 },
+                pixels: pixels.len() as u32,
+                car_xy_m: car,
+                distance_m: (car[0] * car[0] + car[1] * car[1]).sqrt(),
+                bearing_rad: car[1].atan2(car[0]),
+                light: lit.map(|l| l.0),
+                lamp_pixels: lit.map_or(0, |l| l.1),
+            });
+        }
+        out
+    }
+}
