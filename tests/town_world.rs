@@ -21,7 +21,7 @@ use rco::world::atmosphere::Atmosphere;
 use rco::world::town_world::TownWorld;
 
 const GOLDEN_TRAFFIC_DIGEST: &str =
-    "734f2fcf0fb95019eba414019fecdc981b22a11228a789577d87ec0d2fc72966";
+    "a1d9997b6f0bdecdaee5db7de9d89d2c458a121bde93581c1165ab1bc2419750";
 
 /// Per class (or per object name): pixels and mean image column.
 type Seen<K> = Vec<(K, u64, f64)>;

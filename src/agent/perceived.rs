@@ -42,6 +42,7 @@ pub struct PerceivedAgent {
     stop_required_at_s: Option<f64>,
     stopped_at_line_since_s: Option<f64>,
     stops_done: Vec<i64>,
+    last_light: Option<(LightState, f64)>,
     reason: String,
 }
 
@@ -57,6 +58,7 @@ impl PerceivedAgent {
             stop_required_at_s: None,
             stopped_at_line_since_s: None,
             stops_done: vec![],
+            last_light: None,
             reason: String::new(),
         }
     }
@@ -148,6 +150,17 @@ impl Agent for PerceivedAgent {
                 .max_by_key(|d| d.lamp_pixels)
                 .and_then(|d| d.light)
         });
+        // A reading lasts 1.5 s: a missed frame does not turn a red light green.
+        let light = match light {
+            Some(l) => {
+                self.last_light = Some((l, t));
+                Some(l)
+            }
+            None => self
+                .last_light
+                .filter(|(_, at)| t - at < 1.5)
+                .map(|(l, _)| l),
+        };
         if let Some(j) = next_signal {
             let to_line = j.stop_line_s_m - nav.progress_m - 2.03;
             // Approaching a signal whose colour it cannot read yet, the agent covers the brake.
