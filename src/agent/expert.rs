@@ -55,11 +55,16 @@ impl Agent for Expert {
             .min(50.0 / 3.6)
             .min(nav.curve_speed_limit(40.0, 2.5, 2.5));
         let mut why = "cruise".to_owned();
+        // Where the car must stand at the latest (m ahead of its front), over every hazard.
+        let stop_within = std::cell::Cell::new(f64::INFINITY);
         let consider = |gap: f64, margin: f64, what: String, target: &mut f64, why: &mut String| {
             let vt = stopping_speed(gap, margin, DECEL_MPS2);
             if vt < *target {
                 *target = vt;
                 *why = what;
+            }
+            if vt < v {
+                stop_within.set(stop_within.get().min(gap - margin));
             }
         };
         // Actors on the route ahead.
@@ -168,7 +173,14 @@ impl Agent for Expert {
             }
         }
         self.reason = why;
-        self.follower.action(&nav.path, &ego, target, obs.dt_s)
+        let mut action = self.follower.action(&nav.path, &ego, target, obs.dt_s);
+        // Brake as hard as stopping in time needs.
+        let b = super::brake_to_stop(v, stop_within.get());
+        if stop_within.get().is_finite() && b > action.brake {
+            action.brake = b;
+            action.throttle = 0.0;
+        }
+        action
     }
 }
 
