@@ -2,7 +2,7 @@
 //! graph (driving lanes, bike lanes, junction connectors with their turns and conflicts),
 //! stop lines, signal approaches and stop signs, and the pedestrian crosswalks.
 
-use std::collections::{BTreeMap, BinaryHeap};
+use std::collections::BTreeMap;
 
 use serde::Serialize;
 
@@ -983,57 +983,5 @@ impl Network {
             }
         }
         best.map(|(_, id, p)| (id, p))
-    }
-
-    /// Shortest lane path from lane `from` to lane `to` (inclusive), by length.
-    pub fn shortest_path(&self, from: usize, to: usize) -> Option<Vec<usize>> {
-        if from == to {
-            return Some(vec![from]);
-        }
-        #[derive(PartialEq)]
-        struct Item(f64, usize);
-        impl Eq for Item {}
-        impl PartialOrd for Item {
-            fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-                Some(self.cmp(o))
-            }
-        }
-        impl Ord for Item {
-            fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-                o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
-            }
-        }
-        let mut dist = vec![f64::INFINITY; self.lanes.len()];
-        let mut prev = vec![usize::MAX; self.lanes.len()];
-        let mut heap = BinaryHeap::new();
-        dist[from] = 0.0;
-        heap.push(Item(0.0, from));
-        while let Some(Item(d, u)) = heap.pop() {
-            if u == to {
-                break;
-            }
-            if d > dist[u] {
-                continue;
-            }
-            for &v in &self.lanes[u].successors {
-                let nd = d + self.lanes[v].path.length_m();
-                if nd < dist[v] {
-                    dist[v] = nd;
-                    prev[v] = u;
-                    heap.push(Item(nd, v));
-                }
-            }
-        }
-        if !dist[to].is_finite() {
-            return None;
-        }
-        let mut path = vec![to];
-        let mut cur = to;
-        while cur != from {
-            cur = prev[cur];
-            path.push(cur);
-        }
-        path.reverse();
-        Some(path)
     }
 }
