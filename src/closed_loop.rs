@@ -71,6 +71,8 @@ pub struct RunConfig {
     pub wall_limit_s: Option<f64>,
     /// Where to write the final camera images.
     pub out_dir: Option<PathBuf>,
+    /// Stop after this much game time (s) even if the route goes on (benchmarks).
+    pub max_game_s: Option<f64>,
 }
 
 impl RunConfig {
@@ -98,6 +100,7 @@ impl Default for RunConfig {
             noise: PerceptionNoise::default(),
             wall_limit_s: None,
             out_dir: None,
+            max_game_s: None,
         }
     }
 }
@@ -165,9 +168,26 @@ pub struct RunResult {
     pub images: Vec<String>,
     /// The agent's account of its last decision.
     pub last_decision: String,
+    /// Where the wall-clock time went.
+    pub timing: LoopTiming,
     /// The leaderboard record.
     #[serde(skip)]
     pub record: Option<RouteRecord>,
+}
+
+/// Wall-clock time spent in each part of the loop (s).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct LoopTiming {
+    /// Rendering the cameras, painting deficits, perception.
+    pub cameras_s: f64,
+    /// The agent's decisions.
+    pub agent_s: f64,
+    /// Scenarios, traffic, lights and MuJoCo.
+    pub world_s: f64,
+    /// The infraction monitor.
+    pub monitor_s: f64,
+    /// Physics steps.
+    pub steps: u64,
 }
 
 /// Runs one episode.
@@ -199,10 +219,12 @@ pub fn run(
     let mut action = Action::FULL_BRAKE;
     let mut frames = 0u64;
     let mut next_report = 0.0;
+    let mut timing = LoopTiming::default();
     // RCO_TRACE=1 prints every decision (a debugging aid, not part of the results).
     let trace = std::env::var_os("RCO_TRACE").is_some();
     let end = loop {
         let step = world.sim.steps();
+        let t_cameras = Instant::now();
         if config.agent != AgentKind::Expert
             && step.is_multiple_of(per_frame)
             && let Some(r) = renderer.as_mut()
@@ -228,6 +250,8 @@ pub fn run(
             }
             frames += 1;
         }
+        timing.cameras_s += t_cameras.elapsed().as_secs_f64();
+        let t_agent = Instant::now();
         if step.is_multiple_of(per_control) {
             let nav = Navigation::new(
                 &world.route.plan,
@@ -256,13 +280,24 @@ pub fn run(
                 );
             }
         }
+        timing.agent_s += t_agent.elapsed().as_secs_f64();
+        let t_world = Instant::now();
         if world.step(action).is_err() {
             break EndReason::SimulationError;
         }
+        timing.world_s += t_world.elapsed().as_secs_f64();
+        timing.steps += 1;
+        let t_monitor = Instant::now();
         monitor.check_contacts(&world);
-        if world.sim.steps().is_multiple_of(per_control) {
-            if let Some(end) = monitor.update(&world) {
+        let checks = world.sim.steps().is_multiple_of(per_control);
+        let ended = if checks { monitor.update(&world) } else { None };
+        timing.monitor_s += t_monitor.elapsed().as_secs_f64();
+        if checks {
+            if let Some(end) = ended {
                 break end;
+            }
+            if config.max_game_s.is_some_and(|l| world.sim.time_s() >= l) {
+                break EndReason::Timeout;
             }
             if config
                 .wall_limit_s
@@ -369,6 +404,7 @@ pub fn run(
         scenario_events: world.scenario_events().to_vec(),
         images,
         last_decision: agent.last_reason().to_owned(),
+        timing,
         record: Some(record),
     })
 }

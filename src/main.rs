@@ -157,6 +157,21 @@ enum Command {
         #[arg(long, default_value_t = 60.0)]
         seconds: f64,
     },
+    /// Closed-loop throughput: an agent drives a route for a while with its cameras; ticks per
+    /// second, the ratio to real time and where the time goes (JSON).
+    BenchLoop {
+        /// Route.
+        #[arg(long, default_value = rco::closed_loop::DEFAULT_ROUTE)]
+        route: String,
+        /// Agent.
+        #[arg(long, value_enum, default_value_t = rco::agent::AgentKind::Aggressive)]
+        agent: rco::agent::AgentKind,
+        /// Simulated seconds.
+        #[arg(long, default_value_t = 20.0)]
+        seconds: f64,
+        #[command(flatten)]
+        render: RenderArgs,
+    },
     /// List the built-in towns with their size and contents.
     Towns {
         /// Print JSON.
@@ -270,6 +285,40 @@ fn main() -> anyhow::Result<()> {
         } => bench(physics_seconds, frames, json),
         Command::Routes { json } => routes(json),
         Command::Towns { json } => towns(json),
+        Command::BenchLoop {
+            route,
+            agent,
+            seconds,
+            render,
+        } => {
+            let config = rco::closed_loop::RunConfig {
+                route,
+                agent,
+                render: render.config(),
+                max_game_s: Some(seconds),
+                ..Default::default()
+            };
+            let r = rco::closed_loop::run(&config, |_, _, _| {})?;
+            let t = r.timing;
+            let total = t.cameras_s + t.agent_s + t.world_s + t.monitor_s;
+            let report = serde_json::json!({
+                "route": r.route_id,
+                "agent": config.agent_label(),
+                "game_time_s": r.game_time_s,
+                "wall_time_s": r.wall_time_s,
+                "real_time_ratio": r.game_time_s / r.wall_time_s.max(1e-9),
+                "ticks_per_s": t.steps as f64 / r.wall_time_s.max(1e-9),
+                "perception_frames_per_s": r.perception_frames as f64 / r.wall_time_s.max(1e-9),
+                "share": {
+                    "cameras_and_perception": t.cameras_s / total.max(1e-9),
+                    "agent": t.agent_s / total.max(1e-9),
+                    "world_physics_traffic": t.world_s / total.max(1e-9),
+                    "monitor": t.monitor_s / total.max(1e-9),
+                },
+            });
+            println!("{}", serde_json::to_string_pretty(&report)?);
+            Ok(())
+        }
         Command::BenchTraffic {
             town,
             density,
