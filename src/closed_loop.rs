@@ -22,7 +22,7 @@ use crate::vehicle::{Action, CAMERA_LABELS};
 use crate::world::town_world::TownWorld;
 
 /// The default route of `rco run`: short, finishes in well under two minutes here.
-pub const DEFAULT_ROUTE: &str = "downtown_01";
+pub const DEFAULT_ROUTE: &str = "downtown_05";
 
 /// Errors that stop an episode before it starts (during an episode, faults end the route).
 #[derive(Debug, thiserror::Error)]

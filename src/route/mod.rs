@@ -12,7 +12,7 @@ pub use spec::{Command, RouteSpec, ScenarioKind, ScenarioSpec, Waypoint};
 use crate::town::{EndControl, Town, TownSpecError};
 
 /// The routes that ship with rco, embedded so the binary runs from anywhere.
-pub const BUILTIN_ROUTES: [(&str, &str); 12] = [
+pub const BUILTIN_ROUTES: [(&str, &str); 13] = [
     (
         "downtown_01",
         include_str!("../../worlds/routes/downtown_01.toml"),
@@ -28,6 +28,10 @@ pub const BUILTIN_ROUTES: [(&str, &str); 12] = [
     (
         "downtown_04",
         include_str!("../../worlds/routes/downtown_04.toml"),
+    ),
+    (
+        "downtown_05",
+        include_str!("../../worlds/routes/downtown_05.toml"),
     ),
     (
         "suburb_01",
