@@ -203,7 +203,7 @@ impl ScenarioRunner {
                         traffic.activate(
                             ped,
                             Motion::Scripted {
-                                points: vec![start, end],
+                                path: crate::control::LanePath::new(vec![start, end], false),
                                 s_m: 0.0,
                                 speed_mps: 1.8,
                             },
@@ -233,7 +233,7 @@ impl ScenarioRunner {
                         traffic.activate(
                             bike,
                             Motion::Scripted {
-                                points: vec![start, end],
+                                path: crate::control::LanePath::new(vec![start, end], false),
                                 s_m: 0.0,
                                 speed_mps: 5.0,
                             },

@@ -79,8 +79,8 @@ pub enum Motion {
     Walk(Walker),
     /// Following a scripted polyline at a fixed speed (scenarios).
     Scripted {
-        /// The path.
-        points: Vec<[f64; 2]>,
+        /// The path (built once: poses are read every physics step).
+        path: crate::control::LanePath,
         /// Distance travelled along it (m).
         s_m: f64,
         /// Speed (m/s).
@@ -535,11 +535,10 @@ impl Traffic {
                 Some((p, h, w.speed_mps))
             }
             Motion::Scripted {
-                points,
+                path,
                 s_m,
                 speed_mps,
             } => {
-                let path = crate::control::LanePath::new(points.clone(), false);
                 let p = path.point_at(*s_m);
                 let q = path.point_at(*s_m + 0.3);
                 let moving = *s_m < path.length_m();
@@ -609,10 +608,9 @@ impl Traffic {
                 Motion::Scripted {
                     s_m,
                     speed_mps,
-                    points,
+                    path,
                 } => {
-                    let len: f64 = points.windows(2).map(|w| v2::dist(w[0], w[1])).sum();
-                    *s_m = (*s_m + *speed_mps * dt).min(len);
+                    *s_m = (*s_m + *speed_mps * dt).min(path.length_m());
                 }
                 _ => {}
             }
