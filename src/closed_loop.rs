@@ -14,6 +14,8 @@ use crate::metrics::monitor::{EndReason, InfractionMonitor};
 use crate::metrics::results::RouteRecord;
 use crate::metrics::{Infraction, ScoringRules, route_completion, score_route};
 use crate::perception::{CameraPose, Detection, Perception, PerceptionNoise};
+use crate::rco::scene::CameraCalibration;
+use crate::rco::{CameraInput, Rco, RcoConfig, RcoStats, TickTrace};
 use crate::render::{CameraRenderer, Passes, RenderConfig, image_files};
 use crate::route::Route;
 use crate::scenario::ScenarioEvent;
@@ -73,6 +75,8 @@ pub struct RunConfig {
     pub out_dir: Option<PathBuf>,
     /// Stop after this much game time (s) even if the route goes on (benchmarks).
     pub max_game_s: Option<f64>,
+    /// LLM-RCO, if on: overrides the base agent while a deficit is seen in the frames.
+    pub rco: Option<RcoConfig>,
 }
 
 impl RunConfig {
@@ -101,6 +105,7 @@ impl Default for RunConfig {
             wall_limit_s: None,
             out_dir: None,
             max_game_s: None,
+            rco: None,
         }
     }
 }
@@ -170,9 +175,25 @@ pub struct RunResult {
     pub last_decision: String,
     /// Where the wall-clock time went.
     pub timing: LoopTiming,
+    /// Longest time the ego stood still (s, below 0.1 m/s).
+    pub longest_standstill_s: f64,
+    /// LLM-RCO's counts and trace; none when it was off.
+    pub rco: Option<RcoReport>,
     /// The leaderboard record.
     #[serde(skip)]
     pub record: Option<RouteRecord>,
+}
+
+/// What LLM-RCO did in an episode (`rco` in `rco run --json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RcoReport {
+    /// The counts.
+    #[serde(flatten)]
+    pub stats: RcoStats,
+    /// Share of each speed control among executed steps (%).
+    pub speed_control_shares: std::collections::BTreeMap<&'static str, f64>,
+    /// The per-tick decision trace while overriding.
+    pub trace: Vec<TickTrace>,
 }
 
 /// Wall-clock time spent in each part of the loop (s).
@@ -186,6 +207,11 @@ pub struct LoopTiming {
     pub world_s: f64,
     /// The infraction monitor.
     pub monitor_s: f64,
+    /// LLM-RCO's frame work: deficit regions from the pixels, consistency, range (inside
+    /// `cameras_s`).
+    pub rco_frames_s: f64,
+    /// LLM-RCO's tick work: verifier, constraints, planning (inside `agent_s`).
+    pub rco_act_s: f64,
     /// Physics steps.
     pub steps: u64,
 }
@@ -211,6 +237,17 @@ pub fn run(
     let painter = DeficitPainter::new(config.deficit);
     let perception = Perception::new(config.noise);
     let mut agent = agent::build(config.agent, world.sim.sedan());
+    let mut rco = config.rco.as_ref().map(|c| {
+        Rco::new(
+            c.clone(),
+            c.build_reasoner(),
+            world.route.spec.weather,
+            world.route.spec.daylight,
+        )
+    });
+    let mut standstill_since: Option<f64> = None;
+    let mut longest_standstill_s: f64 = 0.0;
+    let mut camera_frames = Vec::with_capacity(3);
     let mut monitor = InfractionMonitor::new(&world);
     let dt = world.sim.timestep_s();
     let per_control = (1.0 / config.control_hz / dt).round().max(1.0) as u64;
@@ -230,6 +267,7 @@ pub fn run(
             && let Some(r) = renderer.as_mut()
         {
             detections.clear();
+            camera_frames.clear();
             let ego = world.sim.ego_state();
             let cams = world.sim.ego().cameras;
             for (ci, cam) in cams.iter().enumerate() {
@@ -237,6 +275,12 @@ pub fn run(
                 let Ok(mut frame) = r.render(world.sim.data_mut(), *cam, Passes::PERCEPTION) else {
                     break;
                 };
+                let calibration = CameraCalibration::relative_to(
+                    &pose,
+                    &ego,
+                    config.render.width,
+                    config.render.height,
+                );
                 let painted = painter.paint(&mut frame, r.objects(), ci, frames);
                 detections.extend(perception.detect(
                     &frame,
@@ -247,6 +291,19 @@ pub fn run(
                     ci,
                     frames,
                 ));
+                camera_frames.push((calibration, frame));
+            }
+            if let Some(rco) = rco.as_mut() {
+                let t_rco = Instant::now();
+                let inputs: Vec<CameraInput<'_>> = camera_frames
+                    .iter()
+                    .map(|(calibration, frame)| CameraInput {
+                        calibration: *calibration,
+                        frame,
+                    })
+                    .collect();
+                rco.observe(world.sim.time_s(), &ego, &inputs, &detections);
+                timing.rco_frames_s += t_rco.elapsed().as_secs_f64();
             }
             frames += 1;
         }
@@ -268,6 +325,18 @@ pub fn run(
                 privileged: privileged.as_ref(),
             };
             action = agent.act(&obs);
+            if let Some(rco) = rco.as_mut() {
+                let t_rco = Instant::now();
+                action = rco.act(&obs, action);
+                timing.rco_act_s += t_rco.elapsed().as_secs_f64();
+            }
+            let v = obs.ego.speed_mps.abs();
+            if v < 0.1 {
+                let since = *standstill_since.get_or_insert(obs.time_s);
+                longest_standstill_s = longest_standstill_s.max(obs.time_s - since);
+            } else {
+                standstill_since = None;
+            }
             if trace {
                 eprintln!(
                     "t={:6.2} s={:7.1} v={:5.2} thr={:.2} brk={:.2} {}",
@@ -276,7 +345,10 @@ pub fn run(
                     obs.ego.speed_mps,
                     action.throttle,
                     action.brake,
-                    agent.last_reason()
+                    match rco.as_ref() {
+                        Some(r) if r.overriding() => r.last_reason(),
+                        _ => agent.last_reason(),
+                    }
                 );
             }
         }
@@ -403,8 +475,17 @@ pub fn run(
             .then_some(monitor.closest_vru_m),
         scenario_events: world.scenario_events().to_vec(),
         images,
-        last_decision: agent.last_reason().to_owned(),
+        last_decision: match rco.as_ref() {
+            Some(r) if r.overriding() => format!("LLM-RCO: {}", r.last_reason()),
+            _ => agent.last_reason().to_owned(),
+        },
         timing,
+        longest_standstill_s,
+        rco: rco.map(|r| RcoReport {
+            stats: r.stats().clone(),
+            speed_control_shares: r.stats().speed_control_shares(),
+            trace: r.trace().to_vec(),
+        }),
         record: Some(record),
     })
 }

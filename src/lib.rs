@@ -10,6 +10,7 @@
 //! | [`dynamics`] | driving the car through standard manoeuvres to characterise it |
 //! | [`episode`] | the demo drive on the test track |
 //! | [`mod@bench`] | physics and rendering throughput |
+//! | [`rco`] | LLM-RCO: hazard inference, motion planning, verifier, safety constraints |
 
 pub mod agent;
 pub mod bench;
@@ -20,6 +21,7 @@ pub mod dynamics;
 pub mod episode;
 pub mod metrics;
 pub mod perception;
+pub mod rco;
 pub mod render;
 pub mod route;
 pub mod scenario;

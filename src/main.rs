@@ -16,6 +16,62 @@ struct Cli {
     command: Command,
 }
 
+/// On or off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Switch {
+    On,
+    Off,
+}
+
+/// LLM-RCO flags of `rco run` and `rco bench-loop`.
+#[derive(clap::Args, Debug, Clone)]
+struct RcoArgs {
+    /// LLM-RCO: take over from the base agent while a deficit is seen in the frames.
+    #[arg(long = "rco", value_enum, default_value = "on")]
+    rco: Switch,
+    /// The reasoner answering LLM-RCO's hazard, planning and constraint calls.
+    #[arg(long, value_enum)]
+    reasoner: Option<rco::rco::ReasonerKind>,
+    /// Modules to switch off (the paper's ablation): any of hi, st, av, sc, comma separated.
+    #[arg(long, default_value = "")]
+    rco_ablate: String,
+    /// Most condition-action pairs in one plan.
+    #[arg(long)]
+    rco_step_limit: Option<usize>,
+    /// LLM-RCO settings file (TOML, the fields of `RcoConfig`); flags given win.
+    #[arg(long)]
+    rco_config: Option<PathBuf>,
+}
+
+impl RcoArgs {
+    fn config(&self) -> anyhow::Result<Option<rco::rco::RcoConfig>> {
+        if self.rco == Switch::Off {
+            return Ok(None);
+        }
+        let mut c = match &self.rco_config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?;
+                toml::from_str::<rco::rco::RcoConfig>(&text)
+                    .with_context(|| format!("parsing {}", path.display()))?
+            }
+            None => rco::rco::RcoConfig::default(),
+        };
+        if let Some(r) = self.reasoner {
+            c.reasoner = r;
+        }
+        c.modules = c
+            .modules
+            .without(&self.rco_ablate)
+            .map_err(anyhow::Error::msg)?;
+        if let Some(n) = self.rco_step_limit {
+            anyhow::ensure!(n >= 1, "--rco-step-limit must be at least 1");
+            c.step_limit = n;
+        }
+        Ok(Some(c))
+    }
+}
+
 #[derive(clap::Args, Debug, Clone)]
 struct RenderArgs {
     /// Image width (px).
@@ -81,6 +137,8 @@ enum Command {
         /// System-time limit (wall-clock seconds) that ends the route.
         #[arg(long)]
         wall_limit_s: Option<f64>,
+        #[command(flatten)]
+        rco: RcoArgs,
         #[command(flatten)]
         render: RenderArgs,
     },
@@ -169,9 +227,16 @@ enum Command {
         /// Simulated seconds.
         #[arg(long, default_value_t = 20.0)]
         seconds: f64,
+        /// Class masked out of the frames (LLM-RCO engages only under a deficit).
+        #[arg(long, value_enum, default_value_t = rco::deficit::DeficitClass::None)]
+        deficit: rco::deficit::DeficitClass,
+        #[command(flatten)]
+        rco: RcoArgs,
         #[command(flatten)]
         render: RenderArgs,
     },
+    /// Print the JSON schemas of the reasoner requests and replies.
+    Schemas,
     /// List the built-in towns with their size and contents.
     Towns {
         /// Print JSON.
@@ -219,6 +284,7 @@ fn main() -> anyhow::Result<()> {
             results,
             out,
             wall_limit_s,
+            rco: rco_args,
             render,
         } => {
             let mut d = match deficit_config {
@@ -251,6 +317,7 @@ fn main() -> anyhow::Result<()> {
                 render: render.config(),
                 wall_limit_s,
                 out_dir: out,
+                rco: rco_args.config()?,
                 ..Default::default()
             };
             closed_loop(&config, json, results)
@@ -285,17 +352,31 @@ fn main() -> anyhow::Result<()> {
         } => bench(physics_seconds, frames, json),
         Command::Routes { json } => routes(json),
         Command::Towns { json } => towns(json),
+        Command::Schemas => {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&rco::rco::reasoner::schemas())?
+            );
+            Ok(())
+        }
         Command::BenchLoop {
             route,
             agent,
             seconds,
+            deficit,
+            rco: rco_args,
             render,
         } => {
             let config = rco::closed_loop::RunConfig {
                 route,
                 agent,
+                deficit: rco::deficit::DeficitConfig {
+                    class: deficit,
+                    ..Default::default()
+                },
                 render: render.config(),
                 max_game_s: Some(seconds),
+                rco: rco_args.config()?,
                 ..Default::default()
             };
             let r = rco::closed_loop::run(&config, |_, _, _| {})?;
@@ -315,6 +396,13 @@ fn main() -> anyhow::Result<()> {
                     "world_physics_traffic": t.world_s / total.max(1e-9),
                     "monitor": t.monitor_s / total.max(1e-9),
                 },
+                "rco": r.rco.as_ref().map(|x| serde_json::json!({
+                    "override_ticks": x.stats.override_ticks,
+                    "act_share_of_tick": t.rco_act_s / total.max(1e-9),
+                    "frame_share_of_tick": t.rco_frames_s / total.max(1e-9),
+                    "act_us_per_override_tick":
+                        1e6 * t.rco_act_s / (x.stats.override_ticks.max(1)) as f64,
+                })),
             });
             println!("{}", serde_json::to_string_pretty(&report)?);
             Ok(())
@@ -396,6 +484,14 @@ fn closed_loop(
             i.actor.as_deref().unwrap_or("")
         );
     }
+    if let Some(r) = &result.rco {
+        let s = &r.stats;
+        println!(
+            "  LLM-RCO ({})    {} override ticks, {} hand-overs, {} plans ({} replans), {} fallbacks",
+            s.reasoner, s.override_ticks, s.handovers, s.plans, s.replans, s.reasoner_errors
+        );
+    }
+    println!("  longest stop     {:6.1} s", result.longest_standstill_s);
     println!("  digest           {}", result.digest);
     Ok(())
 }

@@ -31,7 +31,7 @@ pub enum AgentKind {
 }
 
 /// What the map says about a junction on the route.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum JunctionControl {
     /// Signals.

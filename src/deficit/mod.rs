@@ -118,7 +118,7 @@ impl Default for DeficitConfig {
 }
 
 /// An axis-aligned pixel box, inclusive-exclusive.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PixelBox {
     /// Left column.
     pub x0: u32,

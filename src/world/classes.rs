@@ -2,10 +2,13 @@
 //! (`building_3`, `pedestrian_12`, `ego_body`). Segmentation, the render report and, later,
 //! perception and scoring all use this one mapping.
 
-use serde::Serialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 /// What a geom or body in the world is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum ObjectClass {
     /// The ego car itself.

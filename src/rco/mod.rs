@@ -1,0 +1,177 @@
+//! LLM-RCO: risk-averse control override under perception deficits (the paper's Sections 3–4
+//! and Appendix A.1–A.2). One file per module as the paper names them:
+//!
+//! | file | owns |
+//! |---|---|
+//! | [`hazard_inference`] | hazards `[{object, motion}]` and the strategy: types |
+//! | [`short_term_motion_planner`] | condition–action sequences S, stop-observe-move waits |
+//! | [`action_condition_verifier`] | deficit consistency and the immediate-hazard ratio |
+//! | [`safety_constraint_module`] | SC and the Table A.2 / Equations 7–9 transforms |
+//! | [`action_mapping`] | Table A.1 pedals, PID steering, route agreement |
+//! | [`reasoner`] | the trait of the three LLM calls, JSON schemas |
+//! | [`rules`] | the offline commonsense reasoner |
+//! | [`controller`] | override and the plan/act machine |
+//! | [`scene`] | what RCO and reasoners see: regions, detections, navigation, surroundings |
+//! | [`deficit_regions`] | deficit regions found in the pixels |
+//! | [`range`] | free distance ahead from depth |
+//! | [`trace`] | the decision trace and the counts |
+
+pub mod action_condition_verifier;
+pub mod action_mapping;
+pub mod controller;
+pub mod deficit_regions;
+pub mod hazard_inference;
+pub mod range;
+pub mod reasoner;
+pub mod rules;
+pub mod safety_constraint_module;
+pub mod scene;
+pub mod short_term_motion_planner;
+pub mod trace;
+
+use serde::{Deserialize, Serialize};
+
+pub use controller::{CameraInput, Rco};
+pub use reasoner::{Reasoner, ReasonerError, ReasonerKind};
+pub use trace::{RcoStats, TickTrace};
+
+use action_condition_verifier::VerifierConfig;
+use deficit_regions::RegionDetector;
+use safety_constraint_module::TransformGains;
+
+/// Which of the four modules run (the paper's Table 3 ablation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Modules {
+    /// HI: hazard inference. Off: the planner gets no hazards and the `move` strategy.
+    pub hazard_inference: bool,
+    /// ST: the short-term motion planner. Off: the base agent's action goes through (with SC).
+    pub short_term_planner: bool,
+    /// AV: the action condition verifier. Off: S runs to its end, triggers are not checked.
+    pub verifier: bool,
+    /// SC: the safety constraints. Off: actions are not transformed.
+    pub safety_constraints: bool,
+}
+
+impl Default for Modules {
+    fn default() -> Self {
+        Self {
+            hazard_inference: true,
+            short_term_planner: true,
+            verifier: true,
+            safety_constraints: true,
+        }
+    }
+}
+
+impl Modules {
+    /// Switches off the modules named in `list` (`hi`, `st`, `av`, `sc`, comma separated).
+    ///
+    /// # Errors
+    /// An unknown name.
+    pub fn without(mut self, list: &str) -> Result<Self, String> {
+        for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            match name.to_ascii_lowercase().as_str() {
+                "hi" => self.hazard_inference = false,
+                "st" => self.short_term_planner = false,
+                "av" => self.verifier = false,
+                "sc" => self.safety_constraints = false,
+                other => {
+                    return Err(format!(
+                        "unknown LLM-RCO module {other:?}: expected hi, st, av or sc"
+                    ));
+                }
+            }
+        }
+        Ok(self)
+    }
+}
+
+/// LLM-RCO settings (`rco run --rco-config FILE` reads them from TOML).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RcoConfig {
+    /// The reasoner.
+    pub reasoner: ReasonerKind,
+    /// Modules on and off.
+    pub modules: Modules,
+    /// Most pairs in S.
+    pub step_limit: usize,
+    /// Duration of one step of S (s).
+    pub step_s: f64,
+    /// k: frames given to hazard inference.
+    pub history_frames: usize,
+    /// Take every n-th perception frame into the history.
+    pub history_stride: usize,
+    /// Frames in a row without a deficit that hand control back.
+    pub release_frames: u32,
+    /// How often the safety constraints are regenerated (s).
+    pub constraint_period_s: f64,
+    /// How long past a wait to keep waiting for the move trigger before replanning (s).
+    pub max_extra_wait_s: f64,
+    /// How long to brake after a reasoner failure before replanning (s).
+    pub fallback_s: f64,
+    /// Verifier settings.
+    pub verifier: VerifierConfig,
+    /// Deficit-region detector settings.
+    pub detector: RegionDetector,
+    /// Δ_throttle, Δ_brake.
+    pub gains: TransformGains,
+    /// Keep the per-tick decision trace.
+    pub trace: bool,
+}
+
+impl Default for RcoConfig {
+    fn default() -> Self {
+        Self {
+            reasoner: ReasonerKind::Rules,
+            modules: Modules::default(),
+            step_limit: 8,
+            step_s: 0.2,
+            history_frames: 5,
+            history_stride: 2,
+            release_frames: 10,
+            constraint_period_s: 1.0,
+            max_extra_wait_s: 20.0,
+            fallback_s: 0.5,
+            verifier: VerifierConfig::default(),
+            detector: RegionDetector::default(),
+            gains: TransformGains::default(),
+            trace: true,
+        }
+    }
+}
+
+impl RcoConfig {
+    /// The reasoner this configuration names.
+    pub fn build_reasoner(&self) -> Box<dyn Reasoner> {
+        match self.reasoner {
+            ReasonerKind::Rules => Box::new(rules::RulesReasoner),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ablation_names_switch_modules_off() {
+        let m = Modules::default().without("hi, SC").unwrap();
+        assert!(!m.hazard_inference && m.short_term_planner && m.verifier && !m.safety_constraints);
+        assert!(Modules::default().without("xx").unwrap_err().contains("xx"));
+        assert_eq!(Modules::default().without("").unwrap(), Modules::default());
+    }
+
+    #[test]
+    fn config_round_trips_through_toml() {
+        let c = RcoConfig {
+            step_limit: 3,
+            ..Default::default()
+        };
+        let text = toml::to_string(&c).unwrap();
+        let back: RcoConfig = toml::from_str(&text).unwrap();
+        assert_eq!(back, c);
+        assert!(toml::from_str::<RcoConfig>("stepp_limit = 3").is_err());
+    }
+}

@@ -1,0 +1,127 @@
+//! The reasoner interface: the three LLM calls of LLM-RCO — hazard inference, short-term motion
+//! planning and safety-constraint generation — behind one trait, with typed requests and replies
+//! whose JSON schemas (from `schemars`) the LLM backends send as the required output format.
+//! The offline default is [`crate::rco::rules::RulesReasoner`].
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::rco::hazard_inference::{HazardInferenceReply, HazardInferenceRequest};
+use crate::rco::safety_constraint_module::SafetyConstraints;
+use crate::rco::scene::{EgoBrief, NavigationBrief, Surroundings};
+use crate::rco::short_term_motion_planner::{MotionPlanReply, MotionPlanRequest};
+
+/// Which reasoner answers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+#[value(rename_all = "snake_case")]
+pub enum ReasonerKind {
+    /// The rule-based commonsense reasoner (offline, deterministic).
+    #[default]
+    Rules,
+}
+
+/// Why a reasoner gave no usable answer. The act phase falls back to braking and replans.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReasonerError {
+    /// The request could not be delivered or answered (network, HTTP status).
+    #[error("reasoner transport: {0}")]
+    Transport(String),
+    /// No answer in time.
+    #[error("reasoner timed out after {0:.1} s")]
+    Timeout(f64),
+    /// The answer did not parse or did not make sense.
+    #[error("reasoner reply is invalid: {0}")]
+    InvalidReply(String),
+}
+
+/// Range data for constraint generation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct RangeBrief {
+    /// Free distance ahead in the ego's corridor (m); none if clear to 60 m.
+    pub free_distance_m: Option<f64>,
+}
+
+/// The safety-constraint request (the paper's Equation 6: navigation, surroundings, range).
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct SafetyConstraintRequest {
+    /// Navigation.
+    pub navigation: NavigationBrief,
+    /// Surroundings.
+    pub surroundings: Surroundings,
+    /// Range data.
+    pub range: RangeBrief,
+    /// The car now.
+    pub ego: EgoBrief,
+}
+
+/// A reasoner: what LLM-RCO asks, typed.
+pub trait Reasoner: Send {
+    /// A name for logs and results (model id for LLMs).
+    fn name(&self) -> String;
+    /// Hazards in the deficit regions and the strategy.
+    ///
+    /// # Errors
+    /// [`ReasonerError`] when there is no usable reply.
+    fn hazard_inference(
+        &mut self,
+        request: &HazardInferenceRequest,
+    ) -> Result<HazardInferenceReply, ReasonerError>;
+    /// The condition-action sequence.
+    ///
+    /// # Errors
+    /// [`ReasonerError`] when there is no usable reply.
+    fn motion_planning(
+        &mut self,
+        request: &MotionPlanRequest,
+    ) -> Result<MotionPlanReply, ReasonerError>;
+    /// The safety constraints SC.
+    ///
+    /// # Errors
+    /// [`ReasonerError`] when there is no usable reply.
+    fn safety_constraints(
+        &mut self,
+        request: &SafetyConstraintRequest,
+    ) -> Result<SafetyConstraints, ReasonerError>;
+}
+
+/// The JSON schemas of every request and reply, by name.
+pub fn schemas() -> serde_json::Value {
+    serde_json::json!({
+        "hazard_inference_request": schemars::schema_for!(HazardInferenceRequest),
+        "hazard_inference_reply": schemars::schema_for!(HazardInferenceReply),
+        "motion_plan_request": schemars::schema_for!(MotionPlanRequest),
+        "motion_plan_reply": schemars::schema_for!(MotionPlanReply),
+        "safety_constraint_request": schemars::schema_for!(SafetyConstraintRequest),
+        "safety_constraints": schemars::schema_for!(SafetyConstraints),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schemas_name_the_reply_fields() {
+        let s = schemas();
+        let plan = s["motion_plan_reply"].to_string();
+        for key in ["steps", "wait_s", "move_trigger", "strategy", "condition"] {
+            assert!(plan.contains(key), "{key} missing from {plan}");
+        }
+        assert!(plan.contains("consistent_deficit&no_immediate_hazard"));
+        assert!(plan.contains("stop-observe-move"));
+        let sc = s["safety_constraints"].to_string();
+        for key in [
+            "v_max_mps",
+            "d_min_m",
+            "ac_max_mps2",
+            "de_max_mps2",
+            "psi_max_rps",
+            "d_brake_m",
+        ] {
+            assert!(sc.contains(key), "{key} missing");
+        }
+        // Images are not part of the text schema.
+        assert!(!s["hazard_inference_request"].to_string().contains("\"images\""));
+    }
+}

@@ -1,0 +1,393 @@
+//! What LLM-RCO sees, and so what a reasoner is shown: per perception frame the three painted
+//! RGB images, the deficit regions found in their pixels (with where each lies on the ground,
+//! from the camera calibration alone), the visible detections and the car's own odometry; the
+//! navigation (target point, command, road geometry ahead) and the surroundings (weather,
+//! daylight, visible traffic). Nothing here comes from privileged world state.
+
+use std::sync::Arc;
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::agent::{JunctionControl, Navigation};
+use crate::deficit::PixelBox;
+use crate::perception::{CameraPose, Detection};
+use crate::town::{LightState, Turn};
+use crate::vehicle::EgoState;
+use crate::world::ObjectClass;
+use crate::world::atmosphere::{Daylight, Weather};
+
+/// An RGB image as the cameras delivered it (deficit painted in).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RgbImage {
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// RGB bytes, row-major.
+    pub rgb: Vec<u8>,
+}
+
+/// A camera's calibration in the car frame (x forward, y left, z up from the ground).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct CameraCalibration {
+    /// Position (m).
+    pub pos_m: [f64; 3],
+    /// Rotation (row-major 3×3): columns are the camera's right, up and back axes.
+    pub rot: [f64; 9],
+    /// Focal length (px).
+    pub focal_px: f64,
+    /// Image width (px).
+    pub width: u32,
+    /// Image height (px).
+    pub height: u32,
+}
+
+impl CameraCalibration {
+    /// The calibration of a camera pose relative to the ego (flat ground at z = 0).
+    pub fn relative_to(pose: &CameraPose, ego: &EgoState, width: u32, height: u32) -> Self {
+        let (s, c) = ego.yaw_rad.sin_cos();
+        let d = [pose.pos[0] - ego.x_m, pose.pos[1] - ego.y_m];
+        let m = &pose.mat;
+        // Rows of R_yawᵀ applied to each column of the camera rotation.
+        let mut rot = [0.0; 9];
+        for col in 0..3 {
+            let (wx, wy, wz) = (m[col], m[3 + col], m[6 + col]);
+            rot[col] = c * wx + s * wy;
+            rot[3 + col] = -s * wx + c * wy;
+            rot[6 + col] = wz;
+        }
+        Self {
+            pos_m: [c * d[0] + s * d[1], -s * d[0] + c * d[1], pose.pos[2]],
+            rot,
+            focal_px: pose.focal_px,
+            width,
+            height,
+        }
+    }
+
+    /// The ray through pixel (`u`, `v`) in the car frame (not normalised).
+    pub fn ray(&self, u: f64, v: f64) -> [f64; 3] {
+        let (cx, cy) = (f64::from(self.width) / 2.0, f64::from(self.height) / 2.0);
+        let dc = [(u + 0.5 - cx) / self.focal_px, -(v + 0.5 - cy) / self.focal_px, -1.0];
+        let r = &self.rot;
+        [
+            r[0] * dc[0] + r[1] * dc[1] + r[2] * dc[2],
+            r[3] * dc[0] + r[4] * dc[1] + r[5] * dc[2],
+            r[6] * dc[0] + r[7] * dc[1] + r[8] * dc[2],
+        ]
+    }
+
+    /// Where the ray through pixel (`u`, `v`) meets flat ground, within `max_m`; none above
+    /// the horizon.
+    pub fn ground_point(&self, u: f64, v: f64, max_m: f64) -> Option<[f64; 2]> {
+        let d = self.ray(u, v);
+        if d[2] >= -1e-4 {
+            return None;
+        }
+        let t = -self.pos_m[2] / d[2];
+        let p = [self.pos_m[0] + t * d[0], self.pos_m[1] + t * d[1]];
+        (p[0].hypot(p[1]) <= max_m).then_some(p)
+    }
+}
+
+/// A region of a frame that a deficit painted over, found from the pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct DeficitRegion {
+    /// Camera (0 left, 1 front, 2 right).
+    pub camera: usize,
+    /// Box in the image.
+    pub bbox: PixelBox,
+    /// Share of the image it covers.
+    pub area_fraction: f64,
+    /// Where the bottom centre of the box meets the ground, in the car frame (m, x forward,
+    /// y left); none when the box floats above the horizon (signs, lights) or lies beyond 80 m.
+    pub ground_car_m: Option<[f64; 2]>,
+    /// Apparent width at that ground distance (m).
+    pub width_m: Option<f64>,
+    /// Apparent height at that ground distance (m).
+    pub height_m: Option<f64>,
+}
+
+/// A visible detection, as a reasoner is told of it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct DetectionBrief {
+    /// Camera.
+    pub camera: usize,
+    /// Class.
+    pub class: ObjectClass,
+    /// Box in the image.
+    pub bbox: PixelBox,
+    /// Position in the car frame (m, x forward, y left).
+    pub car_xy_m: [f64; 2],
+    /// Distance (m).
+    pub distance_m: f64,
+    /// Lamp colour read from the pixels (traffic lights).
+    pub light: Option<LightState>,
+}
+
+impl From<&Detection> for DetectionBrief {
+    fn from(d: &Detection) -> Self {
+        Self {
+            camera: d.camera,
+            class: d.class,
+            bbox: d.bbox,
+            car_xy_m: d.car_xy_m,
+            distance_m: d.distance_m,
+            light: d.light,
+        }
+    }
+}
+
+/// The car's own odometry at a frame (GPS/IMU, speedometer).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct EgoBrief {
+    /// Position x (m).
+    pub x_m: f64,
+    /// Position y (m).
+    pub y_m: f64,
+    /// Heading (rad).
+    pub yaw_rad: f64,
+    /// Speed (m/s).
+    pub speed_mps: f64,
+    /// Longitudinal acceleration (m/s²).
+    pub accel_x_mps2: f64,
+    /// Yaw rate (rad/s).
+    pub yaw_rate_rps: f64,
+    /// How long the car has stood still (s), from the speedometer.
+    pub standstill_s: f64,
+}
+
+impl From<&EgoState> for EgoBrief {
+    fn from(e: &EgoState) -> Self {
+        Self {
+            x_m: e.x_m,
+            y_m: e.y_m,
+            yaw_rad: e.yaw_rad,
+            speed_mps: e.speed_mps,
+            accel_x_mps2: e.accel_x_mps2,
+            yaw_rate_rps: e.yaw_rate_rps,
+            standstill_s: 0.0,
+        }
+    }
+}
+
+impl EgoBrief {
+    /// A car-frame point of this frame in world coordinates.
+    pub fn to_world(&self, p: [f64; 2]) -> [f64; 2] {
+        let (s, c) = self.yaw_rad.sin_cos();
+        [
+            self.x_m + c * p[0] - s * p[1],
+            self.y_m + s * p[0] + c * p[1],
+        ]
+    }
+
+    /// A world point in this frame's car coordinates.
+    pub fn to_car(&self, w: [f64; 2]) -> [f64; 2] {
+        let (s, c) = self.yaw_rad.sin_cos();
+        let (dx, dy) = (w[0] - self.x_m, w[1] - self.y_m);
+        [c * dx + s * dy, -s * dx + c * dy]
+    }
+}
+
+/// One perception frame as RCO keeps it.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct FrameView {
+    /// Frame number.
+    pub index: u64,
+    /// Time (s).
+    pub time_s: f64,
+    /// Odometry.
+    pub ego: EgoBrief,
+    /// Deficit regions of all three cameras.
+    pub regions: Vec<DeficitRegion>,
+    /// Visible detections of all three cameras.
+    pub detections: Vec<DetectionBrief>,
+    /// Free distance ahead in the ego's corridor from the front depth image, deficit pixels
+    /// left out (m); none if nothing within 60 m.
+    pub free_distance_m: Option<f64>,
+    /// Camera calibrations.
+    pub calibrations: Vec<CameraCalibration>,
+    /// The painted RGB images (left, front, right), for reasoners that look at pixels.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub images: Vec<Arc<RgbImage>>,
+}
+
+impl FrameView {
+    /// Regions of camera `camera`.
+    pub fn regions_of(&self, camera: usize) -> impl Iterator<Item = &DeficitRegion> {
+        self.regions.iter().filter(move |r| r.camera == camera)
+    }
+}
+
+/// The next junction on the route.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct JunctionBrief {
+    /// Distance to its stop line (m, front bumper to line).
+    pub stop_line_m: f64,
+    /// Distance to where it begins (m).
+    pub entry_m: f64,
+    /// The turn the route takes.
+    pub turn: Turn,
+    /// Control on the route's approach, from the map.
+    pub control: JunctionControl,
+}
+
+/// Navigation as a reasoner is told of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct NavigationBrief {
+    /// Speed limit (m/s).
+    pub speed_limit_mps: f64,
+    /// Speed the curvature allows over the next 40 m (m/s).
+    pub curve_speed_mps: f64,
+    /// The next target point, in the car frame (m).
+    pub target_point_car_m: [f64; 2],
+    /// The route's centre line ahead every 5 m up to 60 m, in the car frame (m).
+    pub path_ahead_car_m: Vec<[f64; 2]>,
+    /// The next junction, if within 120 m.
+    pub next_junction: Option<JunctionBrief>,
+    /// Route left to drive (m).
+    pub remaining_m: f64,
+}
+
+/// Front bumper ahead of the centre of mass (m).
+pub const FRONT_OVERHANG_M: f64 = 2.3;
+
+impl NavigationBrief {
+    /// The brief of `nav` for the ego at `ego`, with the target point `target`.
+    pub fn new(nav: &Navigation, ego: &EgoState, target: [f64; 2]) -> Self {
+        let e = EgoBrief::from(ego);
+        let path_ahead_car_m = (0..=12)
+            .map(|i| e.to_car(nav.path.point_at(nav.progress_m + 5.0 * f64::from(i))))
+            .collect();
+        let next_junction = nav
+            .junctions
+            .iter()
+            .find(|j| j.s_m + 4.0 > nav.progress_m)
+            .map(|j| JunctionBrief {
+                stop_line_m: j.stop_line_s_m - nav.progress_m - FRONT_OVERHANG_M,
+                entry_m: j.s_m - nav.progress_m,
+                turn: j.turn,
+                control: j.control,
+            });
+        Self {
+            speed_limit_mps: nav.speed_limit_mps,
+            curve_speed_mps: nav.curve_speed_limit(40.0, 3.0, 3.0).min(40.0),
+            target_point_car_m: e.to_car(target),
+            path_ahead_car_m,
+            next_junction,
+            remaining_m: (nav.path.length_m() - nav.progress_m).max(0.0),
+        }
+    }
+
+    /// Distance from a car-frame point to the route ahead (m) and how far along it lies (m).
+    pub fn offset_from_path(&self, p: [f64; 2]) -> (f64, f64) {
+        let mut best = (f64::INFINITY, 0.0);
+        for (i, w) in self.path_ahead_car_m.windows(2).enumerate() {
+            let (a, b) = (w[0], w[1]);
+            let ab = [b[0] - a[0], b[1] - a[1]];
+            let len2 = (ab[0] * ab[0] + ab[1] * ab[1]).max(1e-9);
+            let t = (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0);
+            let q = [a[0] + t * ab[0], a[1] + t * ab[1]];
+            let d = (p[0] - q[0]).hypot(p[1] - q[1]);
+            if d < best.0 {
+                best = (d, 5.0 * (i as f64 + t));
+            }
+        }
+        best
+    }
+}
+
+/// The surroundings: weather and daylight (the car's weather service and light sensor) and the
+/// traffic it sees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Surroundings {
+    /// Weather.
+    pub weather: Weather,
+    /// Daylight.
+    pub daylight: Daylight,
+    /// Vehicles visible in the latest frames.
+    pub visible_vehicles: u32,
+    /// Pedestrians visible.
+    pub visible_pedestrians: u32,
+    /// Bicycles visible.
+    pub visible_bicycles: u32,
+}
+
+impl Surroundings {
+    /// Surroundings with the visible traffic counted from `detections`.
+    pub fn new(weather: Weather, daylight: Daylight, detections: &[DetectionBrief]) -> Self {
+        let count = |c: ObjectClass| detections.iter().filter(|d| d.class == c).count() as u32;
+        Self {
+            weather,
+            daylight,
+            visible_vehicles: count(ObjectClass::Vehicle),
+            visible_pedestrians: count(ObjectClass::Pedestrian),
+            visible_bicycles: count(ObjectClass::Bicycle),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn front_calibration() -> CameraCalibration {
+        // A camera 1.4 m up looking straight ahead along +x: right = −y, up = +z, back = −x.
+        CameraCalibration {
+            pos_m: [1.3, 0.0, 1.4],
+            rot: [0.0, 0.0, -1.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            focal_px: 134.0,
+            width: 320,
+            height: 240,
+        }
+    }
+
+    #[test]
+    fn ground_projection_of_the_image_bottom_lies_ahead() {
+        let cal = front_calibration();
+        // Row 200 is 80.5 px below centre: depression atan(80.5/134) → ground 1.4/0.6 m ahead.
+        let p = cal.ground_point(159.5, 199.5 + 0.0, 80.0).unwrap();
+        let expect = 1.3 + 1.4 * 134.0 / 80.0;
+        assert!((p[0] - expect).abs() < 0.05, "{p:?} vs {expect}");
+        assert!(p[1].abs() < 0.01);
+        // Above the horizon: none.
+        assert!(cal.ground_point(160.0, 50.0, 80.0).is_none());
+        // Left of centre is left (+y).
+        assert!(cal.ground_point(40.0, 200.0, 80.0).unwrap()[1] > 0.0);
+    }
+
+    #[test]
+    fn calibration_relative_to_a_turned_ego_is_the_same() {
+        let ego = |yaw: f64| EgoState {
+            x_m: 10.0,
+            y_m: -4.0,
+            yaw_rad: yaw,
+            speed_mps: 0.0,
+            lateral_speed_mps: 0.0,
+            yaw_rate_rps: 0.0,
+            accel_x_mps2: 0.0,
+            accel_y_mps2: 0.0,
+        };
+        let at = |yaw: f64| {
+            let (s, c) = f64::sin_cos(yaw);
+            // Camera 1.3 m ahead of the ego, looking along the ego's heading.
+            CameraPose {
+                pos: [10.0 + 1.3 * c, -4.0 + 1.3 * s, 1.4],
+                // Columns: right = (s, −c, 0), up = (0, 0, 1), back = (−c, −s, 0).
+                mat: [s, 0.0, -c, -c, 0.0, -s, 0.0, 1.0, 0.0],
+                focal_px: 134.0,
+            }
+        };
+        let a = CameraCalibration::relative_to(&at(0.0), &ego(0.0), 320, 240);
+        let b = CameraCalibration::relative_to(&at(1.2), &ego(1.2), 320, 240);
+        for i in 0..3 {
+            assert!((a.pos_m[i] - b.pos_m[i]).abs() < 1e-9);
+        }
+        for i in 0..9 {
+            assert!((a.rot[i] - b.rot[i]).abs() < 1e-9, "{:?} {:?}", a.rot, b.rot);
+        }
+        assert!((a.rot[2] + 1.0).abs() < 1e-9, "back axis is −x in the car frame");
+    }
+}
