@@ -220,7 +220,17 @@ impl ScenarioRunner {
                     };
                     let node = &net.nodes[j.node];
                     let span = node.radius_m + 14.0;
-                    let lead = 5.0 + ego_speed_mps * span / 5.0;
+                    // Timed so that the cyclist reaches the ego's lane as the ego reaches the
+                    // crossing line (2 m before the junction's centre).
+                    let (p_entry, h_entry) = route_pose(route, j.s_m);
+                    let right_entry = v2::right([h_entry.cos(), h_entry.sin()]);
+                    let lane_offset = v2::dot(v2::sub(p_entry, node.spec.at), right_entry);
+                    let to_crossing = v2::norm(v2::sub(
+                        v2::add(node.spec.at, v2::scale([h_entry.cos(), h_entry.sin()], -2.0)),
+                        p_entry,
+                    ));
+                    let lead = (ego_speed_mps.max(4.0) * (span - lane_offset) / 5.0 - to_crossing)
+                        .max(6.0);
                     if j.s_m - progress_m <= lead
                         && let Some(&bike) = item.bicycles.first()
                     {

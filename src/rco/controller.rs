@@ -90,6 +90,9 @@ pub struct Rco {
     fallback_until_s: f64,
     pid: SteeringPid,
     standstill_since_s: Option<f64>,
+    /// Route distance of the junction entry where a stop-observe-move ended with the junction
+    /// clear.
+    observed_junction_s: Option<f64>,
     stats: RcoStats,
     trace: Vec<TickTrace>,
     reason: String,
@@ -116,6 +119,11 @@ pub fn fallback_constraints(speed_limit_mps: f64) -> SafetyConstraints {
         psi_max_rps: 0.6,
         d_brake_m: 30.0,
     }
+}
+
+/// Route distance of a junction's entry, from a brief made at `progress_m`.
+fn brief_route_s(brief: &NavigationBrief, j: crate::rco::scene::JunctionBrief) -> f64 {
+    brief.progress_m + j.entry_m
 }
 
 impl Rco {
@@ -150,6 +158,7 @@ impl Rco {
             fallback_until_s: f64::NEG_INFINITY,
             pid: SteeringPid::default(),
             standstill_since_s: None,
+            observed_junction_s: None,
             stats,
             trace: Vec::new(),
             reason: String::new(),
@@ -336,7 +345,10 @@ impl Rco {
         let mut ego_brief = EgoBrief::from(&ego);
         ego_brief.standstill_s = self.standstill_s(t);
         let target = self.pid.target_point(nav, &ego);
-        let brief = NavigationBrief::new(nav, &ego, target);
+        let mut brief = NavigationBrief::new(nav, &ego, target);
+        if let (Some(j), Some(seen)) = (brief.next_junction.as_mut(), self.observed_junction_s) {
+            j.stopped_and_observed = (nav.progress_m + j.entry_m - seen).abs() < 1.0;
+        }
         let surroundings = Surroundings::new(self.weather, self.daylight, &frame.detections);
         let mut tick = TickTrace {
             time_s: t,
@@ -472,6 +484,11 @@ impl Rco {
                         .is_none_or(|tr| move_trigger_holds(tr, frame, brief, &self.conditions));
                 if waiting || (!trigger_met && t < p.give_up_s) {
                     refill = p.wait_step;
+                } else if trigger_met
+                    && p.trigger == Some(MoveTrigger::JunctionClear)
+                    && let Some(j) = brief.next_junction
+                {
+                    self.observed_junction_s = Some(brief_route_s(brief, j));
                 }
             }
             match refill {

@@ -220,11 +220,15 @@ impl Reasoner for RulesReasoner {
                     if let Some(j) = nav.next_junction
                         && j.stop_line_m < 8.0
                         && j.stop_line_m > -2.0
+                        && !j.stopped_and_observed
                     {
-                        stop_reasons.push(format!(
-                            "hidden {:?} at the junction {:.0} m ahead",
+                        let why = format!(
+                            "hidden {:?} at the junction {:.0} m ahead: an all-way stop",
                             hazard.object, j.stop_line_m
-                        ));
+                        );
+                        if !stop_reasons.contains(&why) {
+                            stop_reasons.push(why);
+                        }
                     }
                 }
                 (_, Some(p)) => {
@@ -365,12 +369,16 @@ impl RulesReasoner {
                 continue;
             };
             match (h.object, r.ground_car_m) {
-                (HazardObject::TrafficLight | HazardObject::StopSign, _) => {
-                    if let Some(j) = nav.next_junction {
+                (HazardObject::TrafficLight | HazardObject::StopSign, _) => match nav.next_junction {
+                    Some(j) if j.stopped_and_observed => {
+                        cap(6.0, format!("through the junction of the hidden {:?}", h.object), &mut target, &mut why);
+                    }
+                    Some(j) => {
                         let v = stopping_speed(j.stop_line_m, 0.5, 2.5).min(8.0);
                         cap(v, format!("hidden {:?}: ready to stop at the line", h.object), &mut target, &mut why);
                     }
-                }
+                    None => {}
+                },
                 (_, Some(p)) => {
                     let (off, along) = nav.offset_from_path(p);
                     let gap = along - FRONT_OVERHANG_M - 1.0;
@@ -414,7 +422,10 @@ impl RulesReasoner {
             if j.control == JunctionControl::Signal && red {
                 cap(stopping_speed(j.stop_line_m, 0.3, 3.0), "red light seen".into(), &mut target, &mut why);
             }
-            if j.control == JunctionControl::Stop && request.ego.standstill_s < 1.5 {
+            if j.control == JunctionControl::Stop
+                && request.ego.standstill_s < 1.5
+                && !j.stopped_and_observed
+            {
                 cap(stopping_speed(j.stop_line_m, 0.3, 3.0), "stop sign on the map".into(), &mut target, &mut why);
             }
         }

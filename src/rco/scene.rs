@@ -232,6 +232,9 @@ pub struct JunctionBrief {
     pub turn: Turn,
     /// Control on the route's approach, from the map.
     pub control: JunctionControl,
+    /// The car has already stopped at this junction and seen it clear (LLM-RCO's memory of
+    /// its own stop-observe-move).
+    pub stopped_and_observed: bool,
 }
 
 /// Navigation as a reasoner is told of it.
@@ -247,6 +250,8 @@ pub struct NavigationBrief {
     pub path_ahead_car_m: Vec<[f64; 2]>,
     /// The next junction, if within 120 m.
     pub next_junction: Option<JunctionBrief>,
+    /// Route driven so far (m).
+    pub progress_m: f64,
     /// Route left to drive (m).
     pub remaining_m: f64,
 }
@@ -270,6 +275,7 @@ impl NavigationBrief {
                 entry_m: j.s_m - nav.progress_m,
                 turn: j.turn,
                 control: j.control,
+                stopped_and_observed: false,
             });
         Self {
             speed_limit_mps: nav.speed_limit_mps,
@@ -277,6 +283,7 @@ impl NavigationBrief {
             target_point_car_m: e.to_car(target),
             path_ahead_car_m,
             next_junction,
+            progress_m: nav.progress_m,
             remaining_m: (nav.path.length_m() - nav.progress_m).max(0.0),
         }
     }
