@@ -226,7 +226,10 @@ impl ScenarioRunner {
                     let right_entry = v2::right([h_entry.cos(), h_entry.sin()]);
                     let lane_offset = v2::dot(v2::sub(p_entry, node.spec.at), right_entry);
                     let to_crossing = v2::norm(v2::sub(
-                        v2::add(node.spec.at, v2::scale([h_entry.cos(), h_entry.sin()], -2.0)),
+                        v2::add(
+                            node.spec.at,
+                            v2::scale([h_entry.cos(), h_entry.sin()], -2.0),
+                        ),
                         p_entry,
                     ));
                     let lead = (ego_speed_mps.max(4.0) * (span - lane_offset) / 5.0 - to_crossing)

@@ -208,7 +208,11 @@ pub fn hazard_ratio(frame: &FrameView, camera: usize) -> f64 {
 }
 
 /// Assesses the current frame against the previous one.
-pub fn assess(prev: Option<&FrameView>, cur: &FrameView, config: &VerifierConfig) -> FrameConditions {
+pub fn assess(
+    prev: Option<&FrameView>,
+    cur: &FrameView,
+    config: &VerifierConfig,
+) -> FrameConditions {
     let hazard_ratio = config
         .hazard_cameras
         .iter()
@@ -244,9 +248,10 @@ pub fn assess(prev: Option<&FrameView>, cur: &FrameView, config: &VerifierConfig
         let cur_boxes: Vec<PixelBox> = after.iter().map(|r| r.bbox).collect();
         for r in &after {
             let c = r.bbox.centre();
-            let Some(m) = before.iter().min_by(|a, b| {
-                dist(a.bbox.centre(), c).total_cmp(&dist(b.bbox.centre(), c))
-            }) else {
+            let Some(m) = before
+                .iter()
+                .min_by(|a, b| dist(a.bbox.centre(), c).total_cmp(&dist(b.bbox.centre(), c)))
+            else {
                 continue;
             };
             let pc = m.bbox.centre();
@@ -280,9 +285,9 @@ fn grey(img: &RgbImage, x: usize, y: usize) -> i32 {
 }
 
 fn inside(boxes: &[PixelBox], x: i64, y: i64) -> bool {
-    boxes
-        .iter()
-        .any(|b| x >= i64::from(b.x0) && x < i64::from(b.x1) && y >= i64::from(b.y0) && y < i64::from(b.y1))
+    boxes.iter().any(|b| {
+        x >= i64::from(b.x0) && x < i64::from(b.x1) && y >= i64::from(b.y0) && y < i64::from(b.y1)
+    })
 }
 
 /// How the background around `region` moved from `prev` to `cur` (px): the displacement that

@@ -126,7 +126,11 @@ pub fn action_pedals(action: HighLevelAction, prev_throttle: f64, speed_mps: f64
     } else {
         0.8
     };
-    let brake = if speed_mps < 0.3 { brake.max(0.5) } else { brake };
+    let brake = if speed_mps < 0.3 {
+        brake.max(0.5)
+    } else {
+        brake
+    };
     (0.0, brake)
 }
 
@@ -321,9 +325,18 @@ mod tests {
             behavior: DrivingBehavior::Stop,
             speed,
         };
-        assert_eq!(action_pedals(stop(SpeedControl::ConstantSpeed), 0.7, 5.0), (0.0, 0.8));
-        assert_eq!(action_pedals(stop(SpeedControl::Deceleration), 0.7, 5.0), (0.0, 0.2));
-        assert_eq!(action_pedals(stop(SpeedControl::Deceleration), 0.7, 0.1), (0.0, 0.5));
+        assert_eq!(
+            action_pedals(stop(SpeedControl::ConstantSpeed), 0.7, 5.0),
+            (0.0, 0.8)
+        );
+        assert_eq!(
+            action_pedals(stop(SpeedControl::Deceleration), 0.7, 5.0),
+            (0.0, 0.2)
+        );
+        assert_eq!(
+            action_pedals(stop(SpeedControl::Deceleration), 0.7, 0.1),
+            (0.0, 0.5)
+        );
         let go = HighLevelAction {
             behavior: DrivingBehavior::TurnLeft,
             speed: SpeedControl::Acceleration,

@@ -139,7 +139,10 @@ impl RegionDetector {
 
 /// Tightens a blank region's box to the black pixels within 3 px of its block box.
 fn refine_blank(rgb: &[u8], w: usize, h: usize, b: PixelBox) -> PixelBox {
-    let (gx0, gy0) = (b.x0.saturating_sub(3) as usize, b.y0.saturating_sub(3) as usize);
+    let (gx0, gy0) = (
+        b.x0.saturating_sub(3) as usize,
+        b.y0.saturating_sub(3) as usize,
+    );
     let (gx1, gy1) = (((b.x1 + 3) as usize).min(w), ((b.y1 + 3) as usize).min(h));
     let black = |x: usize, y: usize| {
         let i = (y * w + x) * 3;
@@ -155,9 +158,15 @@ fn refine_blank(rgb: &[u8], w: usize, h: usize, b: PixelBox) -> PixelBox {
         2 * n >= (b.x1 - b.x0) as usize
     };
     let x0 = (gx0..gx1).find(|&x| col_black(x)).unwrap_or(b.x0 as usize);
-    let x1 = (gx0..gx1).rev().find(|&x| col_black(x)).map_or(b.x1 as usize, |x| x + 1);
+    let x1 = (gx0..gx1)
+        .rev()
+        .find(|&x| col_black(x))
+        .map_or(b.x1 as usize, |x| x + 1);
     let y0 = (gy0..gy1).find(|&y| row_black(y)).unwrap_or(b.y0 as usize);
-    let y1 = (gy0..gy1).rev().find(|&y| row_black(y)).map_or(b.y1 as usize, |y| y + 1);
+    let y1 = (gy0..gy1)
+        .rev()
+        .find(|&y| row_black(y))
+        .map_or(b.y1 as usize, |y| y + 1);
     if x1 <= x0 || y1 <= y0 {
         return b;
     }
@@ -275,6 +284,10 @@ mod tests {
 
     #[test]
     fn short_buffers_give_no_regions() {
-        assert!(RegionDetector::default().regions(&[0; 30], 320, 240).is_empty());
+        assert!(
+            RegionDetector::default()
+                .regions(&[0; 30], 320, 240)
+                .is_empty()
+        );
     }
 }

@@ -77,7 +77,11 @@ mod tests {
         for v in 0..240 {
             for u in 0..320 {
                 let r = c.ray(u as f64, v as f64);
-                let ground = if r[2] < 0.0 { -1.4 / r[2] } else { f64::INFINITY };
+                let ground = if r[2] < 0.0 {
+                    -1.4 / r[2]
+                } else {
+                    f64::INFINITY
+                };
                 let wall = if cols.contains(&u) {
                     wall_m
                 } else {
@@ -93,7 +97,10 @@ mod tests {
     fn a_wall_ahead_is_measured_and_the_ground_is_not() {
         let d = depth(20.0, 140..180);
         let free = free_distance_m(&d, &cal(), &[]).unwrap();
-        assert!((free - (1.3 + 20.0 - FRONT_OVERHANG_M)).abs() < 0.1, "{free}");
+        assert!(
+            (free - (1.3 + 20.0 - FRONT_OVERHANG_M)).abs() < 0.1,
+            "{free}"
+        );
         assert_eq!(free_distance_m(&depth(20.0, 0..0), &cal(), &[]), None);
     }
 

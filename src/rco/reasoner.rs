@@ -122,6 +122,10 @@ mod tests {
             assert!(sc.contains(key), "{key} missing");
         }
         // Images are not part of the text schema.
-        assert!(!s["hazard_inference_request"].to_string().contains("\"images\""));
+        assert!(
+            !s["hazard_inference_request"]
+                .to_string()
+                .contains("\"images\"")
+        );
     }
 }

@@ -69,9 +69,7 @@ pub fn light_factor(daylight: Daylight) -> f64 {
 
 /// A region's ground position in the world, or none.
 fn region_world(frame: &FrameView, i: usize) -> Option<[f64; 2]> {
-    frame.regions[i]
-        .ground_car_m
-        .map(|p| frame.ego.to_world(p))
+    frame.regions[i].ground_car_m.map(|p| frame.ego.to_world(p))
 }
 
 /// The ground track of region `i` of the latest frame over the earlier frames: (time, world).
@@ -167,11 +165,17 @@ impl RulesReasoner {
             return (hazard, None, [0.0, 0.0]);
         };
         let (off, _) = nav.offset_from_path(p);
-        let (w, h) = (region.width_m.unwrap_or(0.0), region.height_m.unwrap_or(0.0));
+        let (w, h) = (
+            region.width_m.unwrap_or(0.0),
+            region.height_m.unwrap_or(0.0),
+        );
         let near_stop_line = junction.is_some_and(|j| {
-            j.control == JunctionControl::Stop && (p[0] - (j.stop_line_m + FRONT_OVERHANG_M)).abs() < 12.0
+            j.control == JunctionControl::Stop
+                && (p[0] - (j.stop_line_m + FRONT_OVERHANG_M)).abs() < 12.0
         });
-        let object = if near_stop_line && off > 2.5 && motion != HazardMotion::CrossingLeft
+        let object = if near_stop_line
+            && off > 2.5
+            && motion != HazardMotion::CrossingLeft
             && motion != HazardMotion::CrossingRight
             && w < 1.2
         {
@@ -206,7 +210,9 @@ impl Reasoner for RulesReasoner {
         request: &HazardInferenceRequest,
     ) -> Result<HazardInferenceReply, ReasonerError> {
         let Some(frame) = request.frames.last() else {
-            return Err(ReasonerError::InvalidReply("no frames to reason from".into()));
+            return Err(ReasonerError::InvalidReply(
+                "no frames to reason from".into(),
+            ));
         };
         let nav = &request.navigation;
         let v = request.ego.speed_mps.max(0.0);
@@ -253,7 +259,10 @@ impl Reasoner for RulesReasoner {
                 if hazards.is_empty() {
                     "no deficit region to reason about".to_owned()
                 } else {
-                    format!("{} hidden object(s), none in reach of the path", hazards.len())
+                    format!(
+                        "{} hidden object(s), none in reach of the path",
+                        hazards.len()
+                    )
                 },
             )
         } else {
@@ -279,7 +288,10 @@ impl Reasoner for RulesReasoner {
         // Stop-observe-move: hold, and name what must hold to move again.
         if request.hazards.strategy == Strategy::StopObserveMove {
             let fixture = request.hazards.hazards.iter().any(|h| {
-                matches!(h.object, HazardObject::TrafficLight | HazardObject::StopSign)
+                matches!(
+                    h.object,
+                    HazardObject::TrafficLight | HazardObject::StopSign
+                )
             });
             let at_line = junction.is_some_and(|j| j.stop_line_m < 8.0);
             let (wait_s, trigger) = if fixture && at_line {
@@ -291,7 +303,12 @@ impl Reasoner for RulesReasoner {
                 if request.ego.standstill_s >= wait
                     && crate::rco::action_condition_verifier::junction_clear(frame, nav)
                 {
-                    return Ok(self.move_plan(request, condition, limit, "waited at the line, junction clear"));
+                    return Ok(self.move_plan(
+                        request,
+                        condition,
+                        limit,
+                        "waited at the line, junction clear",
+                    ));
                 }
                 (wait, MoveTrigger::JunctionClear)
             } else {
@@ -369,13 +386,24 @@ impl RulesReasoner {
                 continue;
             };
             match (h.object, r.ground_car_m) {
-                (HazardObject::TrafficLight | HazardObject::StopSign, _) => match nav.next_junction {
+                (HazardObject::TrafficLight | HazardObject::StopSign, _) => match nav.next_junction
+                {
                     Some(j) if j.stopped_and_observed => {
-                        cap(6.0, format!("through the junction of the hidden {:?}", h.object), &mut target, &mut why);
+                        cap(
+                            6.0,
+                            format!("through the junction of the hidden {:?}", h.object),
+                            &mut target,
+                            &mut why,
+                        );
                     }
                     Some(j) => {
                         let v = stopping_speed(j.stop_line_m, 0.5, 2.5).min(8.0);
-                        cap(v, format!("hidden {:?}: ready to stop at the line", h.object), &mut target, &mut why);
+                        cap(
+                            v,
+                            format!("hidden {:?}: ready to stop at the line", h.object),
+                            &mut target,
+                            &mut why,
+                        );
                     }
                     None => {}
                 },
@@ -386,12 +414,29 @@ impl RulesReasoner {
                         continue;
                     }
                     if off < IN_PATH_M {
-                        cap(stopping_speed(gap, 4.0, PLAN_DECEL_MPS2), format!("hidden {:?} on the path", h.object), &mut target, &mut why);
+                        cap(
+                            stopping_speed(gap, 4.0, PLAN_DECEL_MPS2),
+                            format!("hidden {:?} on the path", h.object),
+                            &mut target,
+                            &mut why,
+                        );
                     } else if off < NEAR_PATH_M + 1.0 {
-                        let v = (0.6 * nav.speed_limit_mps).max(3.0).min(stopping_speed(gap, 2.0, PLAN_DECEL_MPS2).max(3.0));
-                        cap(v, format!("hidden {:?} beside the path", h.object), &mut target, &mut why);
+                        let v = (0.6 * nav.speed_limit_mps)
+                            .max(3.0)
+                            .min(stopping_speed(gap, 2.0, PLAN_DECEL_MPS2).max(3.0));
+                        cap(
+                            v,
+                            format!("hidden {:?} beside the path", h.object),
+                            &mut target,
+                            &mut why,
+                        );
                     } else {
-                        cap(0.8 * nav.speed_limit_mps, format!("hidden {:?} off the path", h.object), &mut target, &mut why);
+                        cap(
+                            0.8 * nav.speed_limit_mps,
+                            format!("hidden {:?} off the path", h.object),
+                            &mut target,
+                            &mut why,
+                        );
                     }
                 }
                 _ => {}
@@ -410,9 +455,17 @@ impl RulesReasoner {
                 continue;
             }
             let gap = along - FRONT_OVERHANG_M - radius;
-            cap(stopping_speed(gap, 3.0, 3.5), format!("{:?} {gap:.1} m ahead", d.class), &mut target, &mut why);
+            cap(
+                stopping_speed(gap, 3.0, 3.5),
+                format!("{:?} {gap:.1} m ahead", d.class),
+                &mut target,
+                &mut why,
+            );
         }
-        if let Some(j) = nav.next_junction.filter(|j| j.stop_line_m > -1.0 && j.stop_line_m < 70.0) {
+        if let Some(j) = nav
+            .next_junction
+            .filter(|j| j.stop_line_m > -1.0 && j.stop_line_m < 70.0)
+        {
             let red = frame.detections.iter().any(|d| {
                 d.class == ObjectClass::TrafficLight
                     && matches!(d.light, Some(LightState::Red | LightState::Yellow))
@@ -420,13 +473,23 @@ impl RulesReasoner {
                     && d.camera == 1
             });
             if j.control == JunctionControl::Signal && red {
-                cap(stopping_speed(j.stop_line_m, 0.3, 3.0), "red light seen".into(), &mut target, &mut why);
+                cap(
+                    stopping_speed(j.stop_line_m, 0.3, 3.0),
+                    "red light seen".into(),
+                    &mut target,
+                    &mut why,
+                );
             }
             if j.control == JunctionControl::Stop
                 && request.ego.standstill_s < 1.5
                 && !j.stopped_and_observed
             {
-                cap(stopping_speed(j.stop_line_m, 0.3, 3.0), "stop sign on the map".into(), &mut target, &mut why);
+                cap(
+                    stopping_speed(j.stop_line_m, 0.3, 3.0),
+                    "stop sign on the map".into(),
+                    &mut target,
+                    &mut why,
+                );
             }
         }
         (target.max(0.0), why)
@@ -442,7 +505,11 @@ impl RulesReasoner {
         let (target, why) = self.target_speed(request);
         let nav = &request.navigation;
         let near = request.hazards.hazards.iter().any(|h| h.near_path);
-        let n = if near { (limit / 2).max(2).min(limit) } else { limit };
+        let n = if near {
+            (limit / 2).max(2).min(limit)
+        } else {
+            limit
+        };
         let turn = crate::rco::action_mapping::route_behavior_of_brief(nav);
         let mut v = request.ego.speed_mps.max(0.0);
         let mut steps = Vec::with_capacity(n);

@@ -246,7 +246,12 @@ mod tests {
 
     #[test]
     fn nothing_fires_inside_the_constraints() {
-        let (a, f) = apply(act(0.6, 0.0, 0.2), &SC, &m(5.0, 0.5, 0.1, Some(30.0)), GAINS);
+        let (a, f) = apply(
+            act(0.6, 0.0, 0.2),
+            &SC,
+            &m(5.0, 0.5, 0.1, Some(30.0)),
+            GAINS,
+        );
         assert!(f.is_empty());
         assert!(close(a, 0.6, 0.0, 0.2));
     }
@@ -280,9 +285,21 @@ mod tests {
     #[test]
     fn throttle_terms_add_up_and_results_clamp() {
         // Speed, following distance and acceleration together: 0.7 − 0.3 − 0.3 − 0.3·4 < 0 → 0.
-        let (a, f) = apply(act(0.7, 0.0, 0.0), &SC, &m(10.0, 6.0, 0.0, Some(2.0)), GAINS);
+        let (a, f) = apply(
+            act(0.7, 0.0, 0.0),
+            &SC,
+            &m(10.0, 6.0, 0.0, Some(2.0)),
+            GAINS,
+        );
         assert_eq!(a.throttle, 0.0);
-        assert_eq!(f.list().len(), 4, "{:?}", f.list());
+        assert_eq!(
+            f.list(),
+            [
+                Constraint::MaxSpeed,
+                Constraint::MinFollowingDistance,
+                Constraint::MaxAcceleration
+            ]
+        );
         // Brake over 1 clamps.
         let (a, _) = apply(act(0.0, 0.95, 0.0), &SC, &m(20.0, 0.0, 0.0, None), GAINS);
         assert_eq!(a.brake, 1.0);

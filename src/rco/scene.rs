@@ -69,7 +69,11 @@ impl CameraCalibration {
     /// The ray through pixel (`u`, `v`) in the car frame (not normalised).
     pub fn ray(&self, u: f64, v: f64) -> [f64; 3] {
         let (cx, cy) = (f64::from(self.width) / 2.0, f64::from(self.height) / 2.0);
-        let dc = [(u + 0.5 - cx) / self.focal_px, -(v + 0.5 - cy) / self.focal_px, -1.0];
+        let dc = [
+            (u + 0.5 - cx) / self.focal_px,
+            -(v + 0.5 - cy) / self.focal_px,
+            -1.0,
+        ];
         let r = &self.rot;
         [
             r[0] * dc[0] + r[1] * dc[1] + r[2] * dc[2],
@@ -393,8 +397,16 @@ mod tests {
             assert!((a.pos_m[i] - b.pos_m[i]).abs() < 1e-9);
         }
         for i in 0..9 {
-            assert!((a.rot[i] - b.rot[i]).abs() < 1e-9, "{:?} {:?}", a.rot, b.rot);
+            assert!(
+                (a.rot[i] - b.rot[i]).abs() < 1e-9,
+                "{:?} {:?}",
+                a.rot,
+                b.rot
+            );
         }
-        assert!((a.rot[2] + 1.0).abs() < 1e-9, "back axis is −x in the car frame");
+        assert!(
+            (a.rot[2] + 1.0).abs() < 1e-9,
+            "back axis is −x in the car frame"
+        );
     }
 }

@@ -160,9 +160,7 @@ impl MotionPlanReply {
                 (0.0, None)
             }
             Strategy::StopObserveMove => {
-                let wait = self
-                    .wait_s
-                    .ok_or("stop-observe-move without wait_s")?;
+                let wait = self.wait_s.ok_or("stop-observe-move without wait_s")?;
                 if !wait.is_finite() || !(0.0..=30.0).contains(&wait) {
                     return Err(format!("wait_s {wait} outside 0..=30 s"));
                 }
@@ -250,10 +248,18 @@ mod tests {
         };
         assert_eq!(long.into_plan(8, 0.2).unwrap().steps.len(), 8);
         let moving = MotionPlanReply {
-            steps: vec![step(DrivingBehavior::MoveForward, SpeedControl::Acceleration)],
+            steps: vec![step(
+                DrivingBehavior::MoveForward,
+                SpeedControl::Acceleration,
+            )],
             ..reply.clone()
         };
-        assert!(moving.into_plan(8, 0.2).unwrap_err().contains("MoveForward"));
+        assert!(
+            moving
+                .into_plan(8, 0.2)
+                .unwrap_err()
+                .contains("MoveForward")
+        );
         let no_trigger = MotionPlanReply {
             move_trigger: None,
             ..reply.clone()
