@@ -62,8 +62,9 @@ impl RegionDetector {
         let mut kinds = vec![Kind::Clean; bw * bh];
         for by in 0..bh {
             for bx in 0..bw {
-                let (mut black, mut rough) = (0, 0);
-                for y in by * BLOCK..(by + 1) * BLOCK {
+                let (mut black, mut rough, mut seen) = (0, 0, 0);
+                // Stop as soon as neither kind can reach its count (most blocks are clean).
+                'block: for y in by * BLOCK..(by + 1) * BLOCK {
                     for x in bx * BLOCK..(bx + 1) * BLOCK {
                         let p = px(x, y);
                         if p == [0, 0, 0] {
@@ -75,6 +76,11 @@ impl RegionDetector {
                             && diff(p, px(x, y + 1)) > self.noise_edge
                         {
                             rough += 1;
+                        }
+                        seen += 1;
+                        let left = BLOCK * BLOCK - seen;
+                        if black + left < 12 && rough + left < 9 {
+                            break 'block;
                         }
                     }
                 }
