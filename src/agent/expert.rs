@@ -80,24 +80,26 @@ impl Agent for Expert {
             else {
                 continue;
             };
-            // Crossing actors are taken early: where they will be in two seconds.
+            // Crossing actors are taken early: anywhere they will be within the horizon (two
+            // seconds for people and bicycles), sampled every quarter of it.
             let (s, c) = a.yaw_rad.sin_cos();
             let horizon = if matches!(a.class, ObjectClass::Pedestrian | ObjectClass::Bicycle) {
                 2.0
             } else {
                 1.0
             };
-            let ahead_pos = [
-                a.position_m[0] + c * a.speed_mps * horizon,
-                a.position_m[1] + s * a.speed_mps * horizon,
-            ];
-            let soon =
-                nav.path
-                    .project_between(ahead_pos, nav.progress_m - 2.0, nav.progress_m + 60.0);
-            let lat = p
-                .lateral_m
-                .abs()
-                .min(soon.map_or(f64::INFINITY, |q| q.lateral_m.abs()));
+            let lat = (1..=4)
+                .filter_map(|k| {
+                    let t = horizon * f64::from(k) / 4.0;
+                    let at = [
+                        a.position_m[0] + c * a.speed_mps * t,
+                        a.position_m[1] + s * a.speed_mps * t,
+                    ];
+                    nav.path
+                        .project_between(at, nav.progress_m - 2.0, nav.progress_m + 60.0)
+                        .map(|q| q.lateral_m.abs())
+                })
+                .fold(p.lateral_m.abs(), f64::min);
             if lat > corridor + a.size_m[1] / 2.0 || p.s_m <= nav.progress_m {
                 continue;
             }
