@@ -38,6 +38,9 @@ pub enum RunError {
     /// Rendering could not start.
     #[error(transparent)]
     Render(#[from] crate::render::RenderError),
+    /// The reasoner could not be set up.
+    #[error("LLM-RCO reasoner: {0}")]
+    Reasoner(String),
     /// The output directory could not be written.
     #[error("writing {path}: {message}")]
     Output {
@@ -179,6 +182,11 @@ pub struct RunResult {
     pub longest_standstill_s: f64,
     /// LLM-RCO's counts and trace; none when it was off.
     pub rco: Option<RcoReport>,
+    /// The LLM ledger; none without an LLM reasoner.
+    pub llm: Option<crate::llm::LlmStats>,
+    /// Which clock limited the route: `game` (inference excluded) or `system` (a wall-clock
+    /// limit that counts inference).
+    pub clock: &'static str,
     /// The leaderboard record.
     #[serde(skip)]
     pub record: Option<RouteRecord>,
@@ -225,6 +233,11 @@ pub fn run(
     mut progress: impl FnMut(f64, f64, f64),
 ) -> Result<RunResult, RunError> {
     let wall = Instant::now();
+    // The reasoner first: a missing API key should not wait for the world to build.
+    let reasoner = match config.rco.as_ref() {
+        Some(c) => Some(c.build_reasoner().map_err(RunError::Reasoner)?),
+        None => None,
+    };
     let (route, town) = Route::load(&config.route)?;
     let route_id = route.spec.id.clone();
     let mut world = TownWorld::new(route, Arc::new(town), config.density, config.seed)?;
@@ -237,14 +250,15 @@ pub fn run(
     let painter = DeficitPainter::new(config.deficit);
     let perception = Perception::new(config.noise);
     let mut agent = agent::build(config.agent, world.sim.sedan());
-    let mut rco = config.rco.as_ref().map(|c| {
-        Rco::new(
+    let mut rco = match (config.rco.as_ref(), reasoner) {
+        (Some(c), Some(r)) => Some(Rco::new(
             c.clone(),
-            c.build_reasoner(),
+            r,
             world.route.spec.weather,
             world.route.spec.daylight,
-        )
-    });
+        )),
+        _ => None,
+    };
     let mut standstill_since: Option<f64> = None;
     let mut longest_standstill_s: f64 = 0.0;
     let mut camera_frames = Vec::with_capacity(3);
@@ -481,6 +495,12 @@ pub fn run(
         },
         timing,
         longest_standstill_s,
+        llm: rco.as_ref().and_then(Rco::llm_stats),
+        clock: if config.wall_limit_s.is_some() {
+            "system"
+        } else {
+            "game"
+        },
         rco: rco.map(|r| RcoReport {
             stats: r.stats().clone(),
             speed_control_shares: r.stats().speed_control_shares(),

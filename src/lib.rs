@@ -11,6 +11,7 @@
 //! | [`episode`] | the demo drive on the test track |
 //! | [`mod@bench`] | physics and rendering throughput |
 //! | [`rco`] | LLM-RCO: hazard inference, motion planning, verifier, safety constraints |
+//! | [`llm`] | LLM backends over the OpenAI-compatible chat API, replay cache, ledger |
 
 pub mod agent;
 pub mod bench;
@@ -19,6 +20,7 @@ pub mod control;
 pub mod deficit;
 pub mod dynamics;
 pub mod episode;
+pub mod llm;
 pub mod metrics;
 pub mod perception;
 pub mod rco;

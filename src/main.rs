@@ -16,6 +16,13 @@ struct Cli {
     command: Command,
 }
 
+/// The paper's two settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Clock {
+    Game,
+    System,
+}
+
 /// On or off.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Switch {
@@ -41,6 +48,30 @@ struct RcoArgs {
     /// LLM-RCO settings file (TOML, the fields of `RcoConfig`); flags given win.
     #[arg(long)]
     rco_config: Option<PathBuf>,
+    /// LLM server family (with `--reasoner llm`): openai, gemini, ollama, vllm.
+    #[arg(long, value_enum)]
+    llm_preset: Option<rco::llm::Preset>,
+    /// LLM base URL (default: the preset's).
+    #[arg(long)]
+    llm_base_url: Option<String>,
+    /// LLM model (default: the preset's; a vLLM LoRA adapter by its name).
+    #[arg(long)]
+    llm_model: Option<String>,
+    /// Environment variable holding the API key (default: the preset's, e.g. OPENAI_API_KEY).
+    #[arg(long)]
+    llm_api_key_env: Option<String>,
+    /// Structured-output mode (default: the preset's).
+    #[arg(long, value_enum)]
+    llm_schema_mode: Option<rco::llm::SchemaMode>,
+    /// Per-request timeout (s).
+    #[arg(long)]
+    llm_timeout_s: Option<f64>,
+    /// Record LLM replies in this directory (and answer from it when already there).
+    #[arg(long)]
+    llm_cache: Option<PathBuf>,
+    /// Replay offline from `--llm-cache`: no network; a missing reply is a fault.
+    #[arg(long)]
+    llm_replay: bool,
 }
 
 impl RcoArgs {
@@ -67,6 +98,37 @@ impl RcoArgs {
         if let Some(n) = self.rco_step_limit {
             anyhow::ensure!(n >= 1, "--rco-step-limit must be at least 1");
             c.step_limit = n;
+        }
+        // LLM flags apply to the shared endpoint and to every per-module one.
+        let mut endpoints = vec![&mut c.llm.endpoint];
+        endpoints.extend(c.llm.hazard_inference.as_mut());
+        endpoints.extend(c.llm.motion_planning.as_mut());
+        endpoints.extend(c.llm.safety_constraints.as_mut());
+        for e in endpoints {
+            if let Some(p) = self.llm_preset {
+                e.preset = p;
+            }
+            if let Some(u) = &self.llm_base_url {
+                e.base_url = Some(u.clone());
+            }
+            if let Some(m) = &self.llm_model {
+                e.model = Some(m.clone());
+            }
+            if let Some(v) = &self.llm_api_key_env {
+                e.api_key_env = Some(v.clone());
+            }
+            if let Some(m) = self.llm_schema_mode {
+                e.schema_mode = Some(m);
+            }
+            if let Some(t) = self.llm_timeout_s {
+                e.timeout_s = t;
+            }
+        }
+        if let Some(dir) = &self.llm_cache {
+            c.llm.cache_dir = Some(dir.clone());
+        }
+        if self.llm_replay {
+            c.llm.replay = true;
         }
         Ok(Some(c))
     }
@@ -137,6 +199,11 @@ enum Command {
         /// System-time limit (wall-clock seconds) that ends the route.
         #[arg(long)]
         wall_limit_s: Option<f64>,
+        /// Which clock limits the route: `game` (the simulation waits for the reasoner;
+        /// inference excluded) or `system` (a wall-clock limit counting inference, 30 minutes
+        /// unless --wall-limit-s says otherwise, as in the paper).
+        #[arg(long, value_enum, default_value = "game")]
+        clock: Clock,
         #[command(flatten)]
         rco: RcoArgs,
         #[command(flatten)]
@@ -284,9 +351,14 @@ fn main() -> anyhow::Result<()> {
             results,
             out,
             wall_limit_s,
+            clock,
             rco: rco_args,
             render,
         } => {
+            let wall_limit_s = match clock {
+                Clock::System => Some(wall_limit_s.unwrap_or(1800.0)),
+                Clock::Game => wall_limit_s,
+            };
             let mut d = match deficit_config {
                 Some(path) => {
                     let text = std::fs::read_to_string(&path)

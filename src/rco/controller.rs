@@ -175,6 +175,11 @@ impl Rco {
         &self.stats
     }
 
+    /// The reasoner's LLM ledger, if it makes LLM calls.
+    pub fn llm_stats(&self) -> Option<crate::llm::LlmStats> {
+        self.reasoner.llm_stats()
+    }
+
     /// The decision trace so far.
     pub fn trace(&self) -> &[TickTrace] {
         &self.trace
@@ -363,11 +368,13 @@ impl Rco {
         let steer = self.pid.steer(nav, &ego, obs.dt_s);
         let modules = self.config.modules;
         let mut action = if t < self.fallback_until_s {
+            // The risk-averse fallback: deceleration to zero (Table A.1), then replan.
             self.stats.fallback_ticks += 1;
-            tick.fallback = Some("braking after a reasoner failure".into());
+            tick.fallback = Some("decelerating to zero after a reasoner failure".into());
             Action {
+                throttle: 0.0,
+                brake: 0.8,
                 steer,
-                ..Action::FULL_BRAKE
             }
         } else if !modules.short_term_planner {
             base
@@ -439,9 +446,11 @@ impl Rco {
             self.next_step(t, frame, brief, surroundings, ego, tick, nav);
         }
         let Some(r) = self.running else {
+            // No step: planning failed this tick; decelerate to zero like the fallback.
             return Action {
+                throttle: 0.0,
+                brake: 0.8,
                 steer,
-                ..Action::FULL_BRAKE
             };
         };
         if self
@@ -976,15 +985,17 @@ mod tests {
         r.observe_view(frame(0, &[SMALL]));
         let a = tick(&mut r, 0.0);
         assert_eq!(r.stats().reasoner_errors, 1);
-        assert_eq!(a.brake, 1.0);
+        assert_eq!((a.throttle, a.brake), (0.0, 0.8));
         assert!(
             r.trace()[0]
                 .fallback
                 .as_deref()
                 .is_some_and(|f| f.contains("not JSON"))
         );
-        // Still braking within fallback_s (0.5 s).
-        assert_eq!(tick(&mut r, 0.3).brake, 1.0);
+        // Still decelerating to zero within fallback_s (0.5 s).
+        let a = tick(&mut r, 0.3);
+        assert_eq!((a.throttle, a.brake), (0.0, 0.8));
+        assert_eq!(r.stats().fallback_ticks, 1);
         // Then a new plan.
         let a = tick(&mut r, 0.55);
         assert!((a.throttle - 0.7).abs() < 1e-9, "{a:?}");

@@ -119,6 +119,8 @@ pub struct RcoConfig {
     pub gains: TransformGains,
     /// Keep the per-tick decision trace.
     pub trace: bool,
+    /// The LLM endpoints, cache and prices (`reasoner = "llm"`).
+    pub llm: crate::llm::LlmConfig,
 }
 
 impl Default for RcoConfig {
@@ -138,16 +140,21 @@ impl Default for RcoConfig {
             detector: RegionDetector::default(),
             gains: TransformGains::default(),
             trace: true,
+            llm: crate::llm::LlmConfig::default(),
         }
     }
 }
 
 impl RcoConfig {
     /// The reasoner this configuration names.
-    pub fn build_reasoner(&self) -> Box<dyn Reasoner> {
-        match self.reasoner {
+    ///
+    /// # Errors
+    /// Why an LLM reasoner cannot be set up (a missing API key, a bad setting).
+    pub fn build_reasoner(&self) -> Result<Box<dyn Reasoner>, String> {
+        Ok(match self.reasoner {
             ReasonerKind::Rules => Box::new(rules::RulesReasoner),
-        }
+            ReasonerKind::Llm => Box::new(crate::llm::LlmReasoner::new(&self.llm)?),
+        })
     }
 }
 

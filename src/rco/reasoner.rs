@@ -19,6 +19,8 @@ pub enum ReasonerKind {
     /// The rule-based commonsense reasoner (offline, deterministic).
     #[default]
     Rules,
+    /// A chat model over the OpenAI-compatible API (`crate::llm`).
+    Llm,
 }
 
 /// Why a reasoner gave no usable answer. The act phase falls back to braking and replans.
@@ -83,6 +85,10 @@ pub trait Reasoner: Send {
         &mut self,
         request: &SafetyConstraintRequest,
     ) -> Result<SafetyConstraints, ReasonerError>;
+    /// The ledger of LLM calls, for reasoners that make them.
+    fn llm_stats(&self) -> Option<crate::llm::LlmStats> {
+        None
+    }
 }
 
 /// The JSON schemas of every request and reply, by name.

@@ -1,0 +1,54 @@
+//! LLM backends for LLM-RCO over the OpenAI-compatible chat-completions API (OpenAI, Gemini's
+//! compatibility layer, Ollama, vLLM and anything else that speaks it), on a thin client of
+//! rco's own: lenient reply parsing, structured output from the reasoner types' schemas, retries,
+//! a replay cache and a cost/latency ledger.
+//!
+//! | file | owns |
+//! |---|---|
+//! | [`endpoint`] | presets, endpoint settings, API keys from the environment |
+//! | [`messages`] | request bodies: text, images, structured-output modes |
+//! | [`client`] | the HTTP call: timeouts, retries, failure classes |
+//! | [`reply`] | lenient reading of replies and of the JSON in them |
+//! | [`cache`] | the content-addressed replay cache |
+//! | [`ledger`] | calls, failures, latency, tokens, cost |
+//! | [`reasoner`] | the `llm` reasoner: prompts, repair, fallback |
+
+pub mod cache;
+pub mod client;
+pub mod endpoint;
+pub mod ledger;
+pub mod messages;
+pub mod reasoner;
+pub mod reply;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+pub use endpoint::{EndpointConfig, Preset, SchemaMode};
+pub use ledger::{LlmStats, Price};
+pub use reasoner::LlmReasoner;
+
+/// LLM settings: one endpoint for all three calls, or one per module (the paper's HI-Qwen with
+/// STP-GPT: `[llm.hazard_inference]` on a vLLM server, the rest on OpenAI).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LlmConfig {
+    /// The endpoint of every call without its own.
+    pub endpoint: EndpointConfig,
+    /// Hazard inference's own endpoint.
+    pub hazard_inference: Option<EndpointConfig>,
+    /// Motion planning's own endpoint.
+    pub motion_planning: Option<EndpointConfig>,
+    /// Safety constraints' own endpoint.
+    pub safety_constraints: Option<EndpointConfig>,
+    /// Record replies here (and answer from here when they are already there).
+    pub cache_dir: Option<PathBuf>,
+    /// Answer only from the cache (offline replay).
+    pub replay: bool,
+    /// Prompt templates from this directory instead of the built-in `prompts/v1/`.
+    pub prompts_dir: Option<PathBuf>,
+    /// Prices by model, over the defaults.
+    pub prices: BTreeMap<String, Price>,
+}

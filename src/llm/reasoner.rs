@@ -1,0 +1,449 @@
+//! `llm`: the reasoner that asks a chat model. Each of the three calls renders its versioned
+//! prompt (`prompts/v1/`) around the request JSON, attaches the camera frames, asks for the reply
+//! type's JSON schema in the endpoint's structured-output mode, and reads the answer leniently;
+//! an answer that does not parse or fails its checks gets one repair round (the error is sent
+//! back), then the call fails and the controller brakes and replans. A server that refuses the
+//! schema request is asked again with the schema in the prompt, and stays in that mode. Replies
+//! come from the replay cache when there is one, and go into it.
+
+use std::collections::BTreeMap;
+
+use schemars::JsonSchema;
+use serde::de::DeserializeOwned;
+use serde_json::Value;
+
+use crate::llm::LlmConfig;
+use crate::llm::cache::{ReplyCache, cache_key};
+use crate::llm::client::{CallFailure, HttpClient};
+use crate::llm::endpoint::{ImageFrames, ResolvedEndpoint, SchemaMode};
+use crate::llm::ledger::{FailureKind, LlmStats, Price};
+use crate::llm::messages::{chat_body, image_data_url};
+use crate::llm::reply::{ChatReply, extract_json, preview_str};
+use crate::rco::hazard_inference::{HazardInferenceReply, HazardInferenceRequest};
+use crate::rco::reasoner::{Reasoner, ReasonerError, SafetyConstraintRequest};
+use crate::rco::safety_constraint_module::SafetyConstraints;
+use crate::rco::scene::FrameView;
+use crate::rco::short_term_motion_planner::{MotionPlanReply, MotionPlanRequest};
+
+/// The prompt version recorded with every call.
+pub const PROMPT_VERSION: &str = "v1";
+
+/// The three calls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Module {
+    /// Hazard inference.
+    HazardInference,
+    /// Motion planning.
+    MotionPlanning,
+    /// Safety constraints.
+    SafetyConstraints,
+}
+
+impl Module {
+    /// The name.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::HazardInference => "hazard_inference",
+            Self::MotionPlanning => "motion_planning",
+            Self::SafetyConstraints => "safety_constraints",
+        }
+    }
+
+    fn schema_name(self) -> &'static str {
+        match self {
+            Self::HazardInference => "hazard_inference_reply",
+            Self::MotionPlanning => "motion_plan_reply",
+            Self::SafetyConstraints => "safety_constraints",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// The prompt templates.
+#[derive(Debug, Clone)]
+pub struct Prompts {
+    /// The system message.
+    pub system: String,
+    /// One template per module, with `{{request}}` and `{{schema}}`.
+    pub templates: [String; 3],
+}
+
+impl Prompts {
+    /// The templates built into the binary.
+    pub fn builtin() -> Self {
+        Self {
+            system: include_str!("../../prompts/v1/system.md").to_owned(),
+            templates: [
+                include_str!("../../prompts/v1/hazard_inference.md").to_owned(),
+                include_str!("../../prompts/v1/motion_planning.md").to_owned(),
+                include_str!("../../prompts/v1/safety_constraints.md").to_owned(),
+            ],
+        }
+    }
+
+    /// Templates from a directory with the same file names.
+    ///
+    /// # Errors
+    /// A file that cannot be read.
+    pub fn from_dir(dir: &std::path::Path) -> Result<Self, String> {
+        let read = |name: &str| {
+            std::fs::read_to_string(dir.join(name))
+                .map_err(|e| format!("prompt {}: {e}", dir.join(name).display()))
+        };
+        Ok(Self {
+            system: read("system.md")?,
+            templates: [
+                read("hazard_inference.md")?,
+                read("motion_planning.md")?,
+                read("safety_constraints.md")?,
+            ],
+        })
+    }
+}
+
+/// The LLM reasoner.
+pub struct LlmReasoner {
+    endpoints: [ResolvedEndpoint; 3],
+    modes: [SchemaMode; 3],
+    client: HttpClient,
+    cache: Option<ReplyCache>,
+    replay: bool,
+    prompts: Prompts,
+    prices: BTreeMap<String, Price>,
+    stats: LlmStats,
+}
+
+impl std::fmt::Debug for LlmReasoner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LlmReasoner")
+            .field("endpoints", &self.endpoints)
+            .field("replay", &self.replay)
+            .finish_non_exhaustive()
+    }
+}
+
+impl LlmReasoner {
+    /// A reasoner for `config`.
+    ///
+    /// # Errors
+    /// A missing API key, a bad setting, an unreadable prompt or cache directory.
+    pub fn new(config: &LlmConfig) -> Result<Self, String> {
+        let resolve = |m: &Option<crate::llm::endpoint::EndpointConfig>| {
+            m.as_ref()
+                .unwrap_or(&config.endpoint)
+                .resolve()
+                .map_err(|e| e.to_string())
+        };
+        let endpoints = [
+            resolve(&config.hazard_inference)?,
+            resolve(&config.motion_planning)?,
+            resolve(&config.safety_constraints)?,
+        ];
+        let modes = [
+            endpoints[0].schema_mode,
+            endpoints[1].schema_mode,
+            endpoints[2].schema_mode,
+        ];
+        let cache = match &config.cache_dir {
+            Some(dir) => Some(ReplyCache::open(dir).map_err(|e| e.to_string())?),
+            None if config.replay => {
+                return Err("--llm-replay needs --llm-cache DIR to replay from".into());
+            }
+            None => None,
+        };
+        let prompts = match &config.prompts_dir {
+            Some(dir) => Prompts::from_dir(dir)?,
+            None => Prompts::builtin(),
+        };
+        let mut prices = crate::llm::ledger::default_prices();
+        prices.extend(config.prices.clone());
+        Ok(Self {
+            endpoints,
+            modes,
+            client: HttpClient::new()?,
+            cache,
+            replay: config.replay,
+            prompts,
+            prices,
+            stats: LlmStats::new(),
+        })
+    }
+
+    /// The ledger.
+    pub fn stats(&self) -> &LlmStats {
+        &self.stats
+    }
+
+    /// The body a call would send (for snapshots and debugging).
+    pub fn body_for(
+        &self,
+        module: Module,
+        request: &Value,
+        images: &[String],
+        schema: &Value,
+    ) -> Value {
+        let mode = self.modes[module.index()];
+        let user = self.user_text(module, request, schema, mode);
+        chat_body(
+            &self.endpoints[module.index()],
+            mode,
+            &self.prompts.system,
+            &user,
+            images,
+            module.schema_name(),
+            schema,
+            &[],
+        )
+    }
+
+    fn user_text(
+        &self,
+        module: Module,
+        request: &Value,
+        schema: &Value,
+        mode: SchemaMode,
+    ) -> String {
+        // Compact: every indent is a token.
+        let request_text = serde_json::to_string(request).unwrap_or_default();
+        let schema_text = if mode == SchemaMode::Prompt {
+            format!(
+                "Reply with only a JSON object that matches this JSON schema:\n```json\n{}\n```\n",
+                serde_json::to_string(schema).unwrap_or_default()
+            )
+        } else {
+            String::new()
+        };
+        self.prompts.templates[module.index()]
+            .replace("{{request}}", &request_text)
+            .replace("{{schema}}", &schema_text)
+    }
+
+    fn images(&self, module: Module, frames: &[&FrameView]) -> Vec<String> {
+        let cfg = &self.endpoints[module.index()].config.images;
+        let chosen: Vec<&FrameView> = match cfg.frames {
+            ImageFrames::None => vec![],
+            ImageFrames::Latest => frames.last().copied().into_iter().collect(),
+            ImageFrames::All => frames.to_vec(),
+        };
+        let mut out = Vec::new();
+        for f in chosen {
+            for img in &f.images {
+                match image_data_url(img, cfg) {
+                    Ok(url) => out.push(url),
+                    Err(e) => log::warn!("LLM-RCO: a frame could not be encoded: {e}"),
+                }
+            }
+        }
+        out
+    }
+
+    /// One answer: from the cache, or from the server (then cached).
+    fn fetch(&mut self, module: Module, body: &Value) -> Result<ChatReply, CallFailure> {
+        let ep = &self.endpoints[module.index()];
+        let key = cache_key(ep.preset.key(), &ep.model, body);
+        if let Some(cache) = &self.cache
+            && let Some(reply) = cache.get(&key)
+        {
+            self.stats.cache_hits += 1;
+            self.stats.answered(
+                &ep.model,
+                0.0,
+                reply.prompt_tokens,
+                reply.completion_tokens,
+                &self.prices,
+            );
+            return Ok(reply);
+        }
+        if self.replay {
+            self.stats.fail(FailureKind::ReplayMiss);
+            return Err(CallFailure {
+                kind: FailureKind::ReplayMiss,
+                message: format!("no cached reply for {} ({key})", module.key()),
+                status: None,
+            });
+        }
+        let stats = &mut self.stats;
+        let mut attempts = 0u64;
+        let result = self.client.send(ep, body, &mut |k| {
+            attempts += 1;
+            stats.fail(k);
+        });
+        stats.requests += attempts + u64::from(result.is_ok());
+        let (reply, latency) = result?;
+        self.stats.answered(
+            &ep.model,
+            latency,
+            reply.prompt_tokens,
+            reply.completion_tokens,
+            &self.prices,
+        );
+        if let Some(cache) = &self.cache
+            && let Err(e) = cache.put(&key, ep.preset.key(), &ep.model, &reply)
+        {
+            log::warn!("{e}");
+        }
+        Ok(reply)
+    }
+
+    fn call<T: DeserializeOwned + JsonSchema>(
+        &mut self,
+        module: Module,
+        request: Value,
+        images: Vec<String>,
+        validate: impl Fn(&T) -> Result<(), String>,
+    ) -> Result<T, ReasonerError> {
+        *self.stats.calls.entry(module.key()).or_default() += 1;
+        let schema = serde_json::to_value(schemars::schema_for!(T)).unwrap_or(Value::Null);
+        let mut history: Vec<(String, String)> = Vec::new();
+        let mut schema_retry = true;
+        loop {
+            let mode = self.modes[module.index()];
+            let user = self.user_text(module, &request, &schema, mode);
+            let body = chat_body(
+                &self.endpoints[module.index()],
+                mode,
+                &self.prompts.system,
+                &user,
+                &images,
+                module.schema_name(),
+                &schema,
+                &history,
+            );
+            let reply = match self.fetch(module, &body) {
+                Ok(r) => r,
+                Err(f) if schema_retry && refuses_schema(&f, mode) => {
+                    log::warn!(
+                        "LLM-RCO: {} does not take the schema request ({f}); putting the schema in the prompt",
+                        self.endpoints[module.index()].url
+                    );
+                    // Every module on this server switches, not only this one.
+                    let url = self.endpoints[module.index()].url.clone();
+                    for (mode, ep) in self.modes.iter_mut().zip(&self.endpoints) {
+                        if ep.url == url {
+                            *mode = SchemaMode::Prompt;
+                        }
+                    }
+                    schema_retry = false;
+                    continue;
+                }
+                Err(f) => {
+                    self.stats.fallbacks += 1;
+                    return Err(match f.kind {
+                        FailureKind::Timeout => {
+                            ReasonerError::Timeout(self.endpoints[module.index()].config.timeout_s)
+                        }
+                        _ => ReasonerError::Transport(f.to_string()),
+                    });
+                }
+            };
+            let parsed = extract_json(&reply.content)
+                .map_err(|e| (FailureKind::InvalidJson, e))
+                .and_then(|v| {
+                    serde_json::from_value::<T>(v)
+                        .map_err(|e| (FailureKind::SchemaViolation, e.to_string()))
+                })
+                .and_then(|t| {
+                    validate(&t)
+                        .map(|()| t)
+                        .map_err(|e| (FailureKind::SchemaViolation, e))
+                });
+            match parsed {
+                Ok(t) => return Ok(t),
+                Err((kind, why)) => {
+                    self.stats.fail(kind);
+                    if history.is_empty() {
+                        self.stats.repairs += 1;
+                        history.push((
+                            reply.content.clone(),
+                            format!(
+                                "That reply was not valid ({why}). Answer again with only the JSON object the schema asks for."
+                            ),
+                        ));
+                        continue;
+                    }
+                    self.stats.fallbacks += 1;
+                    return Err(ReasonerError::InvalidReply(format!(
+                        "{}: {why} (reply: {})",
+                        module.key(),
+                        preview_str(&reply.content)
+                    )));
+                }
+            }
+        }
+    }
+}
+
+/// Whether a failure is a server refusing the structured-output request.
+fn refuses_schema(f: &CallFailure, mode: SchemaMode) -> bool {
+    mode != SchemaMode::Prompt
+        && f.kind == FailureKind::Client
+        && matches!(f.status, Some(400 | 422))
+        && ["response_format", "json_schema", "guided_json", "schema"]
+            .iter()
+            .any(|w| f.message.contains(w))
+}
+
+impl Reasoner for LlmReasoner {
+    fn name(&self) -> String {
+        let models: Vec<&str> = self.endpoints.iter().map(|e| e.model.as_str()).collect();
+        if models.iter().all(|m| *m == models[0]) {
+            format!("llm:{}", models[0])
+        } else {
+            format!("llm:{}", models.join("+"))
+        }
+    }
+
+    fn hazard_inference(
+        &mut self,
+        request: &HazardInferenceRequest,
+    ) -> Result<HazardInferenceReply, ReasonerError> {
+        let frames: Vec<&FrameView> = request.frames.iter().collect();
+        let images = self.images(Module::HazardInference, &frames);
+        let regions = request.frames.last().map_or(0, |f| f.regions.len());
+        let json = serde_json::to_value(request)
+            .map_err(|e| ReasonerError::InvalidReply(e.to_string()))?;
+        self.call(
+            Module::HazardInference,
+            json,
+            images,
+            |r: &HazardInferenceReply| r.validate(regions),
+        )
+    }
+
+    fn motion_planning(
+        &mut self,
+        request: &MotionPlanRequest,
+    ) -> Result<MotionPlanReply, ReasonerError> {
+        let images = self.images(Module::MotionPlanning, &[&request.frame]);
+        let json = serde_json::to_value(request)
+            .map_err(|e| ReasonerError::InvalidReply(e.to_string()))?;
+        let (limit, step_s) = (request.step_limit, request.step_s);
+        self.call(
+            Module::MotionPlanning,
+            json,
+            images,
+            |r: &MotionPlanReply| r.clone().into_plan(limit, step_s).map(|_| ()),
+        )
+    }
+
+    fn safety_constraints(
+        &mut self,
+        request: &SafetyConstraintRequest,
+    ) -> Result<SafetyConstraints, ReasonerError> {
+        let json = serde_json::to_value(request)
+            .map_err(|e| ReasonerError::InvalidReply(e.to_string()))?;
+        self.call(
+            Module::SafetyConstraints,
+            json,
+            vec![],
+            SafetyConstraints::validate,
+        )
+    }
+
+    fn llm_stats(&self) -> Option<LlmStats> {
+        Some(self.stats.clone())
+    }
+}

@@ -1,0 +1,3 @@
+//! Test support shared by integration tests.
+
+pub mod fake_llm;
