@@ -60,15 +60,15 @@ pub fn image_data_url(image: &RgbImage, config: &ImageConfig) -> Result<String, 
             for yy in y0..y1 {
                 for xx in x0..x1 {
                     let i = (yy * w + xx) * 3;
-                    for c in 0..3 {
-                        acc[c] += u32::from(image.rgb[i + c]);
+                    for (a, &v) in acc.iter_mut().zip(&image.rgb[i..i + 3]) {
+                        *a += u32::from(v);
                     }
                 }
             }
             let n = ((y1 - y0) * (x1 - x0)) as u32;
             let o = (y * sw + x) * 3;
-            for c in 0..3 {
-                scaled[o + c] = (acc[c] / n) as u8;
+            for (dst, a) in scaled[o..o + 3].iter_mut().zip(acc) {
+                *dst = (a / n) as u8;
             }
         }
     }
@@ -100,26 +100,36 @@ pub fn image_data_url(image: &RgbImage, config: &ImageConfig) -> Result<String, 
     ))
 }
 
+/// The text and images of one call.
+#[derive(Debug, Clone, Copy)]
+pub struct ChatPrompt<'a> {
+    /// The system message.
+    pub system: &'a str,
+    /// The user message's text.
+    pub user: &'a str,
+    /// Image data URLs after the text.
+    pub images: &'a [String],
+    /// Earlier (assistant reply, user follow-up) rounds: the repair.
+    pub history: &'a [(String, String)],
+}
+
 /// Builds a chat-completions body.
 pub fn chat_body(
     endpoint: &ResolvedEndpoint,
     mode: SchemaMode,
-    system: &str,
-    user_text: &str,
-    images: &[String],
+    prompt: &ChatPrompt<'_>,
     schema_name: &str,
     schema: &Value,
-    history: &[(String, String)],
 ) -> Value {
-    let mut parts = vec![json!({"type": "text", "text": user_text})];
-    for url in images {
+    let mut parts = vec![json!({"type": "text", "text": prompt.user})];
+    for url in prompt.images {
         parts.push(json!({"type": "image_url", "image_url": {"url": url}}));
     }
     let mut messages = vec![
-        json!({"role": "system", "content": system}),
+        json!({"role": "system", "content": prompt.system}),
         json!({"role": "user", "content": parts}),
     ];
-    for (assistant, user) in history {
+    for (assistant, user) in prompt.history {
         messages.push(json!({"role": "assistant", "content": assistant}));
         messages.push(json!({"role": "user", "content": user}));
     }

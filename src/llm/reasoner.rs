@@ -17,7 +17,7 @@ use crate::llm::cache::{ReplyCache, cache_key};
 use crate::llm::client::{CallFailure, HttpClient};
 use crate::llm::endpoint::{ImageFrames, ResolvedEndpoint, SchemaMode};
 use crate::llm::ledger::{FailureKind, LlmStats, Price};
-use crate::llm::messages::{chat_body, image_data_url};
+use crate::llm::messages::{ChatPrompt, chat_body, image_data_url};
 use crate::llm::reply::{ChatReply, extract_json, preview_str};
 use crate::rco::hazard_inference::{HazardInferenceReply, HazardInferenceRequest};
 use crate::rco::reasoner::{Reasoner, ReasonerError, SafetyConstraintRequest};
@@ -187,15 +187,18 @@ impl LlmReasoner {
     ) -> Value {
         let mode = self.modes[module.index()];
         let user = self.user_text(module, request, schema, mode);
+        let prompt = ChatPrompt {
+            system: &self.prompts.system,
+            user: &user,
+            images,
+            history: &[],
+        };
         chat_body(
             &self.endpoints[module.index()],
             mode,
-            &self.prompts.system,
-            &user,
-            images,
+            &prompt,
             module.schema_name(),
             schema,
-            &[],
         )
     }
 
@@ -302,15 +305,18 @@ impl LlmReasoner {
         loop {
             let mode = self.modes[module.index()];
             let user = self.user_text(module, &request, &schema, mode);
+            let prompt = ChatPrompt {
+                system: &self.prompts.system,
+                user: &user,
+                images: &images,
+                history: &history,
+            };
             let body = chat_body(
                 &self.endpoints[module.index()],
                 mode,
-                &self.prompts.system,
-                &user,
-                &images,
+                &prompt,
                 module.schema_name(),
                 &schema,
-                &history,
             );
             let reply = match self.fetch(module, &body) {
                 Ok(r) => r,
