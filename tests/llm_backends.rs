@@ -366,3 +366,45 @@ fn request_bodies_are_pinned() {
         insta::assert_json_snapshot!(format!("motion_planning_{}", preset.key()), redacted);
     }
 }
+
+#[test]
+fn each_module_may_have_its_own_endpoint_and_model() {
+    let qwen = FakeLlm::start(|_, _| Answer::Rules(Shape::Vllm));
+    let gpt = FakeLlm::start(|_, _| Answer::Rules(Shape::OpenAi));
+    let text = format!(
+        r#"
+reasoner = "llm"
+[llm.endpoint]
+preset = "vllm"
+base_url = "{gpt}"
+model = "gpt-4o-mini"
+api_key_env = "RCO_TEST_UNSET_KEY_VARIABLE"
+[llm.hazard_inference]
+preset = "vllm"
+base_url = "{qwen}"
+model = "qwen2-vl-2b-drivelm-deficit"
+[llm.prices]
+"qwen2-vl-2b-drivelm-deficit" = {{ input_per_mtok = 1.0, output_per_mtok = 2.0 }}
+"#,
+        gpt = gpt.base_url,
+        qwen = qwen.base_url
+    );
+    let config: rco::rco::RcoConfig = toml::from_str(&text).expect("config parses");
+    let mut r = LlmReasoner::new(&config.llm).expect("reasoner");
+    assert_eq!(
+        r.name(),
+        "llm:qwen2-vl-2b-drivelm-deficit+gpt-4o-mini+gpt-4o-mini"
+    );
+    r.hazard_inference(&hi_request()).expect("HI");
+    r.motion_planning(&mp_request()).expect("MP");
+    assert_eq!(qwen.recorded().len(), 1);
+    assert_eq!(gpt.recorded().len(), 1);
+    assert_eq!(
+        qwen.recorded()[0].body["model"],
+        "qwen2-vl-2b-drivelm-deficit"
+    );
+    assert_eq!(gpt.recorded()[0].body["model"], "gpt-4o-mini");
+    // The vLLM reply reported 80 prompt and 30 completion tokens at 1 and 2 $/Mtok.
+    let s = r.stats();
+    assert!((s.cost_usd - (80.0 + 60.0) / 1e6 - (100.0 * 0.15 + 20.0 * 0.6) / 1e6).abs() < 1e-12);
+}
