@@ -38,6 +38,12 @@ pub enum RunError {
     /// Rendering could not start.
     #[error(transparent)]
     Render(#[from] crate::render::RenderError),
+    /// Video could not start.
+    #[error(transparent)]
+    Video(#[from] crate::video::VideoError),
+    /// Recording could not start.
+    #[error(transparent)]
+    Record(#[from] crate::record::RecordError),
     /// The reasoner could not be set up.
     #[error("LLM-RCO reasoner: {0}")]
     Reasoner(String),
@@ -80,6 +86,10 @@ pub struct RunConfig {
     pub max_game_s: Option<f64>,
     /// LLM-RCO, if on: overrides the base agent while a deficit is seen in the frames.
     pub rco: Option<RcoConfig>,
+    /// Rerun recording.
+    pub record: crate::record::RecordConfig,
+    /// Write an MP4 of the three-view mosaic here.
+    pub video: Option<PathBuf>,
 }
 
 impl RunConfig {
@@ -109,6 +119,8 @@ impl Default for RunConfig {
             out_dir: None,
             max_game_s: None,
             rco: None,
+            record: crate::record::RecordConfig::default(),
+            video: None,
         }
     }
 }
@@ -184,12 +196,23 @@ pub struct RunResult {
     pub rco: Option<RcoReport>,
     /// The LLM ledger; none without an LLM reasoner.
     pub llm: Option<crate::llm::LlmStats>,
+    /// The video written, if any.
+    pub video: Option<VideoReport>,
     /// Which clock limited the route: `game` (inference excluded) or `system` (a wall-clock
     /// limit that counts inference).
     pub clock: &'static str,
     /// The leaderboard record.
     #[serde(skip)]
     pub record: Option<RouteRecord>,
+}
+
+/// The video of an episode.
+#[derive(Debug, Clone, Serialize)]
+pub struct VideoReport {
+    /// Where.
+    pub path: String,
+    /// Frames written (one per perception frame).
+    pub frames: u64,
 }
 
 /// What LLM-RCO did in an episode (`rco` in `rco run --json`).
@@ -220,6 +243,9 @@ pub struct LoopTiming {
     pub rco_frames_s: f64,
     /// LLM-RCO's tick work: verifier, constraints, planning (inside `agent_s`).
     pub rco_act_s: f64,
+    /// Recording to Rerun (frames inside `cameras_s`, series inside `agent_s`, events after
+    /// the monitor).
+    pub record_s: f64,
     /// Physics steps.
     pub steps: u64,
 }
@@ -248,6 +274,24 @@ pub fn run(
         None
     };
     let painter = DeficitPainter::new(config.deficit);
+    let recorder = if config.record.enabled() {
+        let name = format!(
+            "{route_id} {} {} seed {}",
+            config.agent_label(),
+            config.deficit.class.label(),
+            config.seed
+        );
+        let r = crate::record::Recorder::new(&config.record, &name)?;
+        record_map(&r, &world);
+        Some(r)
+    } else {
+        None
+    };
+    let mut recorded = RecordState::default();
+    let mut video = match &config.video {
+        Some(path) => Some(crate::video::VideoWriter::new(path, config.perception_hz)?),
+        None => None,
+    };
     let perception = Perception::new(config.noise);
     let mut agent = agent::build(config.agent, world.sim.sedan());
     let mut rco = match (config.rco.as_ref(), reasoner) {
@@ -289,6 +333,8 @@ pub fn run(
                 let Ok(mut frame) = r.render(world.sim.data_mut(), *cam, Passes::PERCEPTION) else {
                     break;
                 };
+                let clean = (recorder.is_some() && config.record.clean_frames)
+                    .then(|| frame.rgb.clone());
                 let calibration = CameraCalibration::relative_to(
                     &pose,
                     &ego,
@@ -296,6 +342,7 @@ pub fn run(
                     config.render.height,
                 );
                 let painted = painter.paint(&mut frame, r.objects(), ci, frames);
+                let painted_regions = painted.regions.clone();
                 detections.extend(perception.detect(
                     &frame,
                     &painted.mask,
@@ -305,19 +352,41 @@ pub fn run(
                     ci,
                     frames,
                 ));
-                camera_frames.push((calibration, frame));
+                camera_frames.push((calibration, frame, pose, clean, painted_regions));
             }
             if let Some(rco) = rco.as_mut() {
                 let t_rco = Instant::now();
                 let inputs: Vec<CameraInput<'_>> = camera_frames
                     .iter()
-                    .map(|(calibration, frame)| CameraInput {
+                    .map(|(calibration, frame, ..)| CameraInput {
                         calibration: *calibration,
                         frame,
                     })
                     .collect();
                 rco.observe(world.sim.time_s(), &ego, &inputs, &detections);
                 timing.rco_frames_s += t_rco.elapsed().as_secs_f64();
+            }
+            if let Some(v) = video.as_mut() {
+                let t_rec = Instant::now();
+                let mosaic = video_frame(
+                    &camera_frames,
+                    &detections,
+                    rco.as_ref(),
+                    &world.sim.ego_state(),
+                    action,
+                );
+                if let Err(e) = v.push(&mosaic) {
+                    log::warn!("video: {e}; no more frames are written");
+                    video = None;
+                }
+                timing.record_s += t_rec.elapsed().as_secs_f64();
+            }
+            if let Some(rec) = &recorder {
+                let t_rec = Instant::now();
+                rec.set_time(world.sim.time_s(), step as i64);
+                record_frame(rec, &camera_frames, &detections, rco.as_ref());
+                record_world(rec, &world, &mut recorded);
+                timing.record_s += t_rec.elapsed().as_secs_f64();
             }
             frames += 1;
         }
@@ -343,6 +412,19 @@ pub fn run(
                 let t_rco = Instant::now();
                 action = rco.act(&obs, action);
                 timing.rco_act_s += t_rco.elapsed().as_secs_f64();
+            }
+            if let Some(rec) = &recorder {
+                let t_rec = Instant::now();
+                rec.set_time(obs.time_s, step as i64);
+                record_tick(
+                    rec,
+                    &obs,
+                    action,
+                    100.0 * nav.progress_m / world.route.plan.length_m().max(1e-9),
+                    rco.as_ref(),
+                    &mut recorded,
+                );
+                timing.record_s += t_rec.elapsed().as_secs_f64();
             }
             let v = obs.ego.speed_mps.abs();
             if v < 0.1 {
@@ -378,6 +460,19 @@ pub fn run(
         let checks = world.sim.steps().is_multiple_of(per_control);
         let ended = if checks { monitor.update(&world) } else { None };
         timing.monitor_s += t_monitor.elapsed().as_secs_f64();
+        if let Some(rec) = &recorder
+            && checks
+        {
+            let t_rec = Instant::now();
+            record_events(
+                rec,
+                &monitor.infractions,
+                world.scenario_events(),
+                &mut recorded,
+                config.record.flush_every_ticks,
+            );
+            timing.record_s += t_rec.elapsed().as_secs_f64();
+        }
         if checks {
             if let Some(end) = ended {
                 break end;
@@ -416,6 +511,19 @@ pub fn run(
             images.push(path.display().to_string());
         }
     }
+    let video_report = match (video, &config.video) {
+        (Some(v), Some(path)) => match v.finish() {
+            Ok(frames) => Some(VideoReport {
+                path: path.display().to_string(),
+                frames,
+            }),
+            Err(e) => {
+                log::warn!("video: {e}");
+                None
+            }
+        },
+        _ => None,
+    };
     let game_time_s = world.sim.time_s();
     let ego = world.sim.ego_state();
     let infractions: Vec<Infraction> = monitor.finish(game_time_s, [ego.x_m, ego.y_m]);
@@ -496,6 +604,7 @@ pub fn run(
         timing,
         longest_standstill_s,
         llm: rco.as_ref().and_then(Rco::llm_stats),
+        video: video_report,
         clock: if config.wall_limit_s.is_some() {
             "system"
         } else {
@@ -508,4 +617,311 @@ pub fn run(
         }),
         record: Some(record),
     })
+}
+
+/// What the recorder has already logged.
+#[derive(Debug, Default)]
+struct RecordState {
+    infractions: usize,
+    scenario_events: usize,
+    overriding: bool,
+    trace_len: usize,
+    trail: Vec<[f64; 2]>,
+    ticks: u64,
+}
+
+/// Logs the static map: lane centre lines, buildings (from the model's geoms), the route.
+fn record_map(rec: &crate::record::Recorder, world: &TownWorld) {
+    use mujoco_rs::wrappers::mj_model::traits::ModelType as _;
+    let lanes: Vec<Vec<[f64; 2]>> = world
+        .town
+        .network
+        .lanes
+        .iter()
+        .map(|l| l.path.points().to_vec())
+        .collect();
+    let model = world.sim.model();
+    let objects = crate::render::ObjectTable::new(model);
+    let data = world.sim.data();
+    let mut buildings = Vec::new();
+    for g in 0..model.ngeom() as usize {
+        let Some(o) = objects.object_of_geom(g).and_then(|i| objects.object(i)) else {
+            continue;
+        };
+        if o.class != crate::world::ObjectClass::Building {
+            continue;
+        }
+        let (p, m, size) = (data.geom_xpos()[g], data.geom_xmat()[g], model.geom_size()[g]);
+        buildings.push(crate::record::WorldBox {
+            centre: p,
+            half: size,
+            yaw_rad: m[3].atan2(m[0]),
+            rgb: crate::world::ObjectClass::Building.color(),
+            label: String::new(),
+        });
+    }
+    rec.map(&lanes, &buildings, world.route.plan.path.points());
+}
+
+type RecordedFrame = (
+    CameraCalibration,
+    crate::render::CameraFrame,
+    CameraPose,
+    Option<Vec<u8>>,
+    Vec<crate::deficit::PixelBox>,
+);
+
+/// Logs one perception frame: images, poses, detections, deficit regions (LLM-RCO's from the
+/// pixels when it runs, else the painter's).
+fn record_frame(
+    rec: &crate::record::Recorder,
+    frames: &[RecordedFrame],
+    detections: &[Detection],
+    rco: Option<&Rco>,
+) {
+    let cams: Vec<crate::record::CameraLog<'_>> = frames
+        .iter()
+        .zip(CAMERA_LABELS)
+        .map(|((_, frame, pose, clean, _), label)| crate::record::CameraLog {
+            label,
+            pos: pose.pos,
+            mat: pose.mat,
+            focal_px: pose.focal_px,
+            frame,
+            clean_rgb: clean.as_deref(),
+        })
+        .collect();
+    let dets: Vec<Vec<crate::record::LabelledBox>> = (0..frames.len())
+        .map(|c| {
+            detections
+                .iter()
+                .filter(|d| d.camera == c)
+                .map(|d| crate::record::LabelledBox {
+                    bbox: d.bbox,
+                    label: match d.light {
+                        Some(l) => format!("{} {l:?}", d.class.label()),
+                        None => d.class.label().to_owned(),
+                    },
+                })
+                .collect()
+        })
+        .collect();
+    let deficits: Vec<Vec<crate::record::LabelledBox>> = (0..frames.len())
+        .map(|c| match rco.and_then(Rco::latest_frame) {
+            Some(view) => view
+                .regions_of(c)
+                .map(|r| crate::record::LabelledBox {
+                    bbox: r.bbox,
+                    label: "deficit".into(),
+                })
+                .collect(),
+            None => frames[c]
+                .4
+                .iter()
+                .map(|&bbox| crate::record::LabelledBox {
+                    bbox,
+                    label: "painted".into(),
+                })
+                .collect(),
+        })
+        .collect();
+    rec.cameras(&cams, &dets, &deficits);
+}
+
+/// Logs the ego, its trail, the actors and the lights (the observer's privileged view).
+fn record_world(rec: &crate::record::Recorder, world: &TownWorld, state: &mut RecordState) {
+    let ws = world.world_state();
+    let ego = crate::record::WorldBox {
+        centre: [ws.ego.x_m, ws.ego.y_m, 0.72],
+        half: [2.3, 0.925, 0.72],
+        yaw_rad: ws.ego.yaw_rad,
+        rgb: [255, 120, 0],
+        label: "ego".into(),
+    };
+    if state
+        .trail
+        .last()
+        .is_none_or(|p| (p[0] - ws.ego.x_m).hypot(p[1] - ws.ego.y_m) > 1.0)
+    {
+        state.trail.push([ws.ego.x_m, ws.ego.y_m]);
+        if state.trail.len() > 4000 {
+            state.trail.remove(0);
+        }
+    }
+    let actors: Vec<crate::record::WorldBox> = ws
+        .actors
+        .iter()
+        .map(|a| {
+            let height = match a.class {
+                crate::world::ObjectClass::Pedestrian => 1.75,
+                crate::world::ObjectClass::Bicycle => 1.7,
+                _ => 1.5,
+            };
+            crate::record::WorldBox {
+                centre: [a.position_m[0], a.position_m[1], height / 2.0],
+                half: [a.size_m[0] / 2.0, a.size_m[1] / 2.0, height / 2.0],
+                yaw_rad: a.yaw_rad,
+                rgb: a.class.color(),
+                label: a.name.clone(),
+            }
+        })
+        .collect();
+    let lights: Vec<([f64; 3], [u8; 3], String)> = ws
+        .lights
+        .iter()
+        .map(|l| {
+            let rgb = match l.state {
+                crate::town::LightState::Red => [255, 30, 30],
+                crate::town::LightState::Yellow => [255, 200, 0],
+                crate::town::LightState::Green => [30, 220, 60],
+            };
+            (
+                [l.centre[0], l.centre[1], 5.0],
+                rgb,
+                format!("{} {:?}", l.junction, l.state),
+            )
+        })
+        .collect();
+    rec.world(&ego, Some(&state.trail), &actors, &lights);
+}
+
+/// Logs the car's series, the constraints that fired and LLM-RCO's events of this tick.
+fn record_tick(
+    rec: &crate::record::Recorder,
+    obs: &Observation<'_>,
+    action: Action,
+    completion_pct: f64,
+    rco: Option<&Rco>,
+    state: &mut RecordState,
+) {
+    rec.series(
+        &crate::record::TickSeries {
+            speed_mps: obs.ego.speed_mps,
+            throttle: action.throttle,
+            brake: action.brake,
+            steer: action.steer,
+            accel_x_mps2: obs.ego.accel_x_mps2,
+            yaw_rate_rps: obs.ego.yaw_rate_rps,
+            route_completion: completion_pct,
+        },
+        &[],
+    );
+    let Some(rco) = rco else {
+        return;
+    };
+    if rco.overriding() != state.overriding {
+        state.overriding = rco.overriding();
+        let text = if state.overriding {
+            "LLM-RCO takes over: a deficit is seen".to_owned()
+        } else {
+            format!("control back to the base agent: {}", rco.last_reason())
+        };
+        rec.event("events/rco", &text, false);
+    }
+    let trace = rco.trace();
+    let fired: Vec<(&str, bool)> = crate::rco::safety_constraint_module::Constraint::ALL
+        .iter()
+        .map(|c| {
+            let on = trace.len() > state.trace_len
+                && trace
+                    .last()
+                    .is_some_and(|t| t.constraints.contains(c) && (t.time_s - obs.time_s).abs() < 1e-9);
+            (c.key(), on)
+        })
+        .collect();
+    if rco.overriding() {
+        rec.series_constraints(&fired);
+    }
+    for t in &trace[state.trace_len.min(trace.len())..] {
+        if let Some(p) = &t.planned {
+            rec.event("events/rco", &format!("plan: {p}"), false);
+        }
+        if let Some(d) = &t.denied {
+            rec.event("events/rco", &format!("verifier denied: {d}"), true);
+        }
+        if let Some(f) = &t.fallback {
+            rec.event("events/rco", &format!("fallback: {f}"), true);
+        }
+    }
+    state.trace_len = trace.len();
+}
+
+/// Logs new infractions and scenario events; flushes every `flush_every` ticks and at every
+/// infraction.
+fn record_events(
+    rec: &crate::record::Recorder,
+    infractions: &[Infraction],
+    scenario_events: &[ScenarioEvent],
+    state: &mut RecordState,
+    flush_every: u64,
+) {
+    state.ticks += 1;
+    let mut flush = state.ticks.is_multiple_of(if flush_every == 0 { 100 } else { flush_every });
+    for i in &infractions[state.infractions.min(infractions.len())..] {
+        rec.event(
+            "events/infractions",
+            &format!(
+                "{} at {:.1} s {}",
+                i.kind.key(),
+                i.time_s,
+                i.actor.as_deref().unwrap_or("")
+            ),
+            true,
+        );
+        flush = true;
+    }
+    state.infractions = infractions.len();
+    for e in &scenario_events[state.scenario_events.min(scenario_events.len())..] {
+        rec.event("events/scenarios", &e.what, false);
+    }
+    state.scenario_events = scenario_events.len();
+    if flush {
+        rec.flush();
+    }
+}
+
+/// The video mosaic of one perception frame.
+fn video_frame(
+    frames: &[RecordedFrame],
+    detections: &[Detection],
+    rco: Option<&Rco>,
+    ego: &crate::vehicle::EgoState,
+    action: Action,
+) -> crate::video::mosaic::Canvas {
+    let dets: Vec<Vec<crate::deficit::PixelBox>> = (0..frames.len())
+        .map(|c| {
+            detections
+                .iter()
+                .filter(|d| d.camera == c)
+                .map(|d| d.bbox)
+                .collect()
+        })
+        .collect();
+    let deficits: Vec<Vec<crate::deficit::PixelBox>> = (0..frames.len())
+        .map(|c| match rco.and_then(Rco::latest_frame) {
+            Some(view) => view.regions_of(c).map(|r| r.bbox).collect(),
+            None => frames[c].4.clone(),
+        })
+        .collect();
+    let views: Vec<crate::video::mosaic::View<'_>> = frames
+        .iter()
+        .enumerate()
+        .map(|(i, (_, f, ..))| crate::video::mosaic::View {
+            width: f.width,
+            height: f.height,
+            rgb: &f.rgb,
+            detections: &dets[i],
+            deficits: &deficits[i],
+        })
+        .collect();
+    crate::video::mosaic::compose(
+        &views,
+        &crate::video::mosaic::Status {
+            speed_mps: ego.speed_mps,
+            throttle: action.throttle,
+            brake: action.brake,
+            steer: action.steer,
+            overriding: rco.is_some_and(Rco::overriding),
+        },
+    )
 }

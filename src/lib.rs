@@ -12,6 +12,8 @@
 //! | [`mod@bench`] | physics and rendering throughput |
 //! | [`rco`] | LLM-RCO: hazard inference, motion planning, verifier, safety constraints |
 //! | [`llm`] | LLM backends over the OpenAI-compatible chat API, replay cache, ledger |
+//! | [`record`] | episodes streamed to Rerun |
+//! | [`video`] | offscreen MP4 video of an episode |
 
 pub mod agent;
 pub mod bench;
@@ -24,6 +26,7 @@ pub mod llm;
 pub mod metrics;
 pub mod perception;
 pub mod rco;
+pub mod record;
 pub mod render;
 pub mod route;
 pub mod scenario;
@@ -31,6 +34,7 @@ pub mod sim;
 pub mod town;
 pub mod traffic;
 pub mod vehicle;
+pub mod video;
 pub mod world;
 
 pub use mujoco_rs;

@@ -204,6 +204,19 @@ enum Command {
         /// unless --wall-limit-s says otherwise, as in the paper).
         #[arg(long, value_enum, default_value = "game")]
         clock: Clock,
+        /// Save the episode as a Rerun recording (`.rrd`).
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// Stream the episode to a running Rerun viewer (gRPC; default
+        /// rerun+http://127.0.0.1:9876/proxy). May be combined with --record.
+        #[arg(long, num_args = 0..=1, default_missing_value = "")]
+        connect: Option<String>,
+        /// Also record the clean frames and depth.
+        #[arg(long)]
+        record_clean: bool,
+        /// Write an H.264 MP4 of the three cameras with overlays (one frame per perception frame).
+        #[arg(long)]
+        video: Option<PathBuf>,
         #[command(flatten)]
         rco: RcoArgs,
         #[command(flatten)]
@@ -297,6 +310,9 @@ enum Command {
         /// Class masked out of the frames (LLM-RCO engages only under a deficit).
         #[arg(long, value_enum, default_value_t = rco::deficit::DeficitClass::None)]
         deficit: rco::deficit::DeficitClass,
+        /// Record to this `.rrd` file, to measure the recording's share of the tick.
+        #[arg(long)]
+        record: Option<PathBuf>,
         #[command(flatten)]
         rco: RcoArgs,
         #[command(flatten)]
@@ -352,6 +368,10 @@ fn main() -> anyhow::Result<()> {
             out,
             wall_limit_s,
             clock,
+            record,
+            connect,
+            record_clean,
+            video,
             rco: rco_args,
             render,
         } => {
@@ -390,6 +410,13 @@ fn main() -> anyhow::Result<()> {
                 wall_limit_s,
                 out_dir: out,
                 rco: rco_args.config()?,
+                record: rco::record::RecordConfig {
+                    path: record,
+                    connect,
+                    clean_frames: record_clean,
+                    flush_every_ticks: 0,
+                },
+                video,
                 ..Default::default()
             };
             closed_loop(&config, json, results)
@@ -436,6 +463,7 @@ fn main() -> anyhow::Result<()> {
             agent,
             seconds,
             deficit,
+            record,
             rco: rco_args,
             render,
         } => {
@@ -449,6 +477,10 @@ fn main() -> anyhow::Result<()> {
                 render: render.config(),
                 max_game_s: Some(seconds),
                 rco: rco_args.config()?,
+                record: rco::record::RecordConfig {
+                    path: record,
+                    ..Default::default()
+                },
                 ..Default::default()
             };
             let r = rco::closed_loop::run(&config, |_, _, _| {})?;
@@ -468,6 +500,7 @@ fn main() -> anyhow::Result<()> {
                     "world_physics_traffic": t.world_s / total.max(1e-9),
                     "monitor": t.monitor_s / total.max(1e-9),
                 },
+                "record_share_of_tick": config.record.enabled().then(|| t.record_s / total.max(1e-9)),
                 "rco": r.rco.as_ref().map(|x| serde_json::json!({
                     "override_ticks": x.stats.override_ticks,
                     "act_share_of_tick": t.rco_act_s / total.max(1e-9),
