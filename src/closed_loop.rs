@@ -333,8 +333,8 @@ pub fn run(
                 let Ok(mut frame) = r.render(world.sim.data_mut(), *cam, Passes::PERCEPTION) else {
                     break;
                 };
-                let clean = (recorder.is_some() && config.record.clean_frames)
-                    .then(|| frame.rgb.clone());
+                let clean =
+                    (recorder.is_some() && config.record.clean_frames).then(|| frame.rgb.clone());
                 let calibration = CameraCalibration::relative_to(
                     &pose,
                     &ego,
@@ -632,7 +632,6 @@ struct RecordState {
 
 /// Logs the static map: lane centre lines, buildings (from the model's geoms), the route.
 fn record_map(rec: &crate::record::Recorder, world: &TownWorld) {
-    use mujoco_rs::wrappers::mj_model::traits::ModelType as _;
     let lanes: Vec<Vec<[f64; 2]>> = world
         .town
         .network
@@ -651,7 +650,11 @@ fn record_map(rec: &crate::record::Recorder, world: &TownWorld) {
         if o.class != crate::world::ObjectClass::Building {
             continue;
         }
-        let (p, m, size) = (data.geom_xpos()[g], data.geom_xmat()[g], model.geom_size()[g]);
+        let (p, m, size) = (
+            data.geom_xpos()[g],
+            data.geom_xmat()[g],
+            model.geom_size()[g],
+        );
         buildings.push(crate::record::WorldBox {
             centre: p,
             half: size,
@@ -682,14 +685,16 @@ fn record_frame(
     let cams: Vec<crate::record::CameraLog<'_>> = frames
         .iter()
         .zip(CAMERA_LABELS)
-        .map(|((_, frame, pose, clean, _), label)| crate::record::CameraLog {
-            label,
-            pos: pose.pos,
-            mat: pose.mat,
-            focal_px: pose.focal_px,
-            frame,
-            clean_rgb: clean.as_deref(),
-        })
+        .map(
+            |((_, frame, pose, clean, _), label)| crate::record::CameraLog {
+                label,
+                pos: pose.pos,
+                mat: pose.mat,
+                focal_px: pose.focal_px,
+                frame,
+                clean_rgb: clean.as_deref(),
+            },
+        )
         .collect();
     let dets: Vec<Vec<crate::record::LabelledBox>> = (0..frames.len())
         .map(|c| {
@@ -823,9 +828,9 @@ fn record_tick(
         .iter()
         .map(|c| {
             let on = trace.len() > state.trace_len
-                && trace
-                    .last()
-                    .is_some_and(|t| t.constraints.contains(c) && (t.time_s - obs.time_s).abs() < 1e-9);
+                && trace.last().is_some_and(|t| {
+                    t.constraints.contains(c) && (t.time_s - obs.time_s).abs() < 1e-9
+                });
             (c.key(), on)
         })
         .collect();
@@ -856,7 +861,9 @@ fn record_events(
     flush_every: u64,
 ) {
     state.ticks += 1;
-    let mut flush = state.ticks.is_multiple_of(if flush_every == 0 { 100 } else { flush_every });
+    let mut flush = state
+        .ticks
+        .is_multiple_of(if flush_every == 0 { 100 } else { flush_every });
     for i in &infractions[state.infractions.min(infractions.len())..] {
         rec.event(
             "events/infractions",

@@ -22,8 +22,8 @@ fn fixture(name: &str) -> String {
 fn rows(path: &std::path::Path) -> BTreeMap<String, usize> {
     let file = std::io::BufReader::new(std::fs::File::open(path).expect("recording exists"));
     let mut counts = BTreeMap::new();
-    let decoder = re_log_encoding::Decoder::<rerun::log::LogMsg>::decode_eager(file)
-        .expect("an rrd file");
+    let decoder =
+        re_log_encoding::Decoder::<rerun::log::LogMsg>::decode_eager(file).expect("an rrd file");
     for msg in decoder {
         if let rerun::log::LogMsg::ArrowMsg(_, arrow) = msg.expect("a message") {
             let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).expect("a chunk");
@@ -57,7 +57,11 @@ fn an_episode_recording_reads_back_with_its_rows() {
     let ticks = (r.game_time_s / 0.05).round() as usize;
     let get = |p: &str| counts.get(p).copied().unwrap_or(0);
     for cam in ["left", "front", "right"] {
-        assert_eq!(get(&format!("/world/cameras/{cam}/rgb")), frames, "{counts:?}");
+        assert_eq!(
+            get(&format!("/world/cameras/{cam}/rgb")),
+            frames,
+            "{counts:?}"
+        );
         assert_eq!(get(&format!("/world/cameras/{cam}/detections")), frames);
         assert_eq!(get(&format!("/world/cameras/{cam}/deficits")), frames);
         // A pose and a pinhole per frame.
@@ -75,7 +79,10 @@ fn an_episode_recording_reads_back_with_its_rows() {
         "route_completion",
     ] {
         let n = get(&format!("/plots/{series}"));
-        assert!(n.abs_diff(ticks) <= 1, "{series}: {n} rows for {ticks} ticks");
+        assert!(
+            n.abs_diff(ticks) <= 1,
+            "{series}: {n} rows for {ticks} ticks"
+        );
     }
     for static_path in ["/world/map/lanes", "/world/map/buildings", "/world/route"] {
         assert_eq!(get(static_path), 1, "{static_path}");

@@ -35,7 +35,11 @@ fn an_episode_video_has_one_frame_per_perception_frame() {
     assert_eq!(reader.tracks().len(), 1);
     let (&id, track) = reader.tracks().iter().next().expect("a track");
     assert_eq!(track.media_type().expect("media"), mp4::MediaType::H264);
-    assert_eq!((track.width(), track.height()), (960, 272), "three 320×240 views and the strip");
+    assert_eq!(
+        (track.width(), track.height()),
+        (960, 272),
+        "three 320×240 views and the strip"
+    );
     assert_eq!(u64::from(track.sample_count()), report.frames);
     let sps = track.sequence_parameter_set().expect("sps").to_vec();
     let pps = track.picture_parameter_set().expect("pps").to_vec();

@@ -2,7 +2,7 @@
 //! over gRPC, or both; every logging error is swallowed after the first is reported, so a
 //! recording problem never ends an episode.
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::time::Duration;
 
 use super::{
@@ -10,16 +10,22 @@ use super::{
     quaternion_of,
 };
 
-/// The recorder.
+/// The recorder: a file stream and a live (gRPC) stream, each optional. The live stream is
+/// dropped at its first failed flush — a viewer that does not listen must not stall the episode
+/// — on a thread of its own, since dropping it may block while it gives up.
 pub struct Recorder {
-    rec: rerun::RecordingStream,
+    file: Option<rerun::RecordingStream>,
+    live: RefCell<Option<rerun::RecordingStream>>,
     clean_frames: bool,
     warned: Cell<bool>,
 }
 
 impl std::fmt::Debug for Recorder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Recorder").finish_non_exhaustive()
+        f.debug_struct("Recorder")
+            .field("file", &self.file.is_some())
+            .field("live", &self.live.borrow().is_some())
+            .finish_non_exhaustive()
     }
 }
 
@@ -43,47 +49,95 @@ impl Recorder {
     /// # Errors
     /// When the file cannot be created or the stream cannot start.
     pub fn new(config: &RecordConfig, name: &str) -> Result<Self, RecordError> {
-        let builder = rerun::RecordingStreamBuilder::new("rco").recording_name(name);
         let sdk = |e: &dyn std::fmt::Display| RecordError::Sdk(e.to_string());
-        let rec = match (&config.path, &config.connect) {
-            (Some(path), None) => builder.save(path).map_err(|e| sdk(&e))?,
-            (None, Some(url)) => {
-                let url = if url.is_empty() { DEFAULT_CONNECT_URL } else { url };
-                builder.connect_grpc_opts(url).map_err(|e| sdk(&e))?
-            }
-            (Some(path), Some(url)) => {
-                let url = if url.is_empty() { DEFAULT_CONNECT_URL } else { url };
-                let rec = builder.buffered().map_err(|e| sdk(&e))?;
-                let file = rerun::sink::FileSink::new(path).map_err(|e| sdk(&e))?;
-                let grpc = rerun::sink::GrpcSink::new(
-                    url.parse::<rerun::external::re_uri::ProxyUri>()
-                        .map_err(|e| sdk(&e))?,
-                );
-                rec.set_sinks((file, grpc));
-                rec
-            }
-            (None, None) => return Err(RecordError::Sdk("nothing to record to".into())),
+        let id = format!(
+            "{name} {}",
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos())
+        );
+        let builder = || {
+            rerun::RecordingStreamBuilder::new("rco")
+                .recording_name(name)
+                .recording_id(id.clone())
         };
+        let file = match &config.path {
+            Some(path) => Some(builder().save(path).map_err(|e| sdk(&e))?),
+            None => None,
+        };
+        let live = match &config.connect {
+            Some(url) => {
+                let url = if url.is_empty() {
+                    DEFAULT_CONNECT_URL
+                } else {
+                    url
+                };
+                let rec = builder().connect_grpc_opts(url).map_err(|e| sdk(&e))?;
+                // Is anyone listening? A short flush tells.
+                match rec.flush_with_timeout(Duration::from_millis(500)) {
+                    Ok(()) => Some(rec),
+                    Err(e) => {
+                        log::warn!("recording: no viewer at {url} ({e}); not streaming");
+                        drop_in_background(rec);
+                        None
+                    }
+                }
+            }
+            None => None,
+        };
+        if file.is_none() && live.is_none() && config.path.is_none() {
+            log::warn!("recording: nothing to record to");
+        }
         Ok(Self {
-            rec,
+            file,
+            live: RefCell::new(live),
             clean_frames: config.clean_frames,
             warned: Cell::new(false),
         })
     }
 
-    fn ok<T, E: std::fmt::Display>(&self, r: Result<T, E>) {
-        if let Err(e) = r
+    /// Runs `f` on every live stream; a live-stream failure ends streaming.
+    fn each(&self, f: impl Fn(&rerun::RecordingStream) -> rerun::RecordingStreamResult<()>) {
+        if let Some(r) = &self.file
+            && let Err(e) = f(r)
             && !self.warned.replace(true)
         {
             log::warn!("recording: {e} (further recording errors are not reported)");
+        }
+        let failed = self.live.borrow().as_ref().is_some_and(|r| f(r).is_err());
+        if failed {
+            self.end_live("a log call failed");
+        }
+    }
+
+    fn log<A: ?Sized + rerun::AsComponents>(&self, path: impl Into<rerun::EntityPath>, what: &A) {
+        let path = path.into();
+        self.each(|r| r.log(path.clone(), what));
+    }
+
+    fn log_static<A: ?Sized + rerun::AsComponents>(
+        &self,
+        path: impl Into<rerun::EntityPath>,
+        what: &A,
+    ) {
+        let path = path.into();
+        self.each(|r| r.log_static(path.clone(), what));
+    }
+
+    fn end_live(&self, why: &str) {
+        if let Some(r) = self.live.borrow_mut().take() {
+            log::warn!("recording: streaming to the viewer stopped ({why})");
+            drop_in_background(r);
         }
     }
 
     /// Sets both timelines.
     pub fn set_time(&self, t: f64, tick: i64) {
-        self.rec.set_time_sequence("tick", tick);
-        self.rec
-            .set_time("sim_time", Duration::from_secs_f64(t.max(0.0)));
+        self.each(|r| {
+            r.set_time_sequence("tick", tick);
+            r.set_time("sim_time", Duration::from_secs_f64(t.max(0.0)));
+            Ok(())
+        });
     }
 
     /// The static map: lane centre lines, buildings, the route.
@@ -92,20 +146,23 @@ impl Recorder {
             .iter()
             .map(|l| l.iter().map(|p| [p[0] as f32, p[1] as f32, 0.02]).collect())
             .collect();
-        self.ok(self.rec.log_static(
+        self.log_static(
             "world/map/lanes",
             &rerun::LineStrips3D::new(strips)
                 .with_colors([rerun::Color::from_rgb(160, 160, 160)])
                 .with_radii([0.05f32]),
-        ));
-        self.ok(self.rec.log_static("world/map/buildings", &boxes(buildings)));
-        let route: Vec<[f32; 3]> = route.iter().map(|p| [p[0] as f32, p[1] as f32, 0.05]).collect();
-        self.ok(self.rec.log_static(
+        );
+        self.log_static("world/map/buildings", &boxes(buildings));
+        let route: Vec<[f32; 3]> = route
+            .iter()
+            .map(|p| [p[0] as f32, p[1] as f32, 0.05])
+            .collect();
+        self.log_static(
             "world/route",
             &rerun::LineStrips3D::new([route])
                 .with_colors([rerun::Color::from_rgb(40, 120, 255)])
                 .with_radii([0.15f32]),
-        ));
+        );
     }
 
     /// One perception frame of the three cameras.
@@ -118,14 +175,14 @@ impl Recorder {
         for (i, c) in cams.iter().enumerate() {
             let base = format!("world/cameras/{}", c.label);
             let f = c.frame;
-            self.ok(self.rec.log(
+            self.log(
                 base.as_str(),
                 &rerun::Transform3D::from_translation_rotation(
                     [c.pos[0] as f32, c.pos[1] as f32, c.pos[2] as f32],
                     quat(&c.mat),
                 ),
-            ));
-            self.ok(self.rec.log(
+            );
+            self.log(
                 base.as_str(),
                 &rerun::Pinhole::from_focal_length_and_resolution(
                     [c.focal_px as f32, c.focal_px as f32],
@@ -133,19 +190,19 @@ impl Recorder {
                 )
                 .with_camera_xyz(rerun::components::ViewCoordinates::RUB)
                 .with_image_plane_distance(2.0f32),
-            ));
+            );
             if !f.rgb.is_empty() {
-                self.ok(self.rec.log(
+                self.log(
                     format!("{base}/rgb"),
                     &rerun::Image::from_rgb24(f.rgb.clone(), [f.width, f.height]),
-                ));
+                );
             }
             if self.clean_frames {
                 if let Some(clean) = c.clean_rgb {
-                    self.ok(self.rec.log(
+                    self.log(
                         format!("{base}/clean"),
                         &rerun::Image::from_rgb24(clean.to_vec(), [f.width, f.height]),
-                    ));
+                    );
                 }
                 if !f.depth_m.is_empty() {
                     let grey: Vec<u8> = f
@@ -156,10 +213,10 @@ impl Recorder {
                             [v, v, v]
                         })
                         .collect();
-                    self.ok(self.rec.log(
+                    self.log(
                         format!("{base}/depth"),
                         &rerun::Image::from_rgb24(grey, [f.width, f.height]),
-                    ));
+                    );
                 }
             }
             for (path, list, rgb) in [
@@ -167,18 +224,25 @@ impl Recorder {
                 ("deficits", deficits.get(i), [255, 40, 40]),
             ] {
                 let list = list.map_or(&[][..], Vec::as_slice);
-                let mins: Vec<(f32, f32)> =
-                    list.iter().map(|b| (b.bbox.x0 as f32, b.bbox.y0 as f32)).collect();
+                let mins: Vec<(f32, f32)> = list
+                    .iter()
+                    .map(|b| (b.bbox.x0 as f32, b.bbox.y0 as f32))
+                    .collect();
                 let sizes: Vec<(f32, f32)> = list
                     .iter()
-                    .map(|b| ((b.bbox.x1 - b.bbox.x0) as f32, (b.bbox.y1 - b.bbox.y0) as f32))
+                    .map(|b| {
+                        (
+                            (b.bbox.x1 - b.bbox.x0) as f32,
+                            (b.bbox.y1 - b.bbox.y0) as f32,
+                        )
+                    })
                     .collect();
-                self.ok(self.rec.log(
+                self.log(
                     format!("{base}/{path}"),
                     &rerun::Boxes2D::from_mins_and_sizes(mins, sizes)
                         .with_labels(list.iter().map(|b| b.label.clone()))
                         .with_colors([colour(rgb)]),
-                ));
+                );
             }
         }
     }
@@ -191,18 +255,21 @@ impl Recorder {
         actors: &[WorldBox],
         lights: &[([f64; 3], [u8; 3], String)],
     ) {
-        self.ok(self.rec.log("world/ego", &boxes(std::slice::from_ref(ego))));
+        self.log("world/ego", &boxes(std::slice::from_ref(ego)));
         if let Some(trail) = trail {
-            let pts: Vec<[f32; 3]> = trail.iter().map(|p| [p[0] as f32, p[1] as f32, 0.1]).collect();
-            self.ok(self.rec.log(
+            let pts: Vec<[f32; 3]> = trail
+                .iter()
+                .map(|p| [p[0] as f32, p[1] as f32, 0.1])
+                .collect();
+            self.log(
                 "world/ego/trail",
                 &rerun::LineStrips3D::new([pts])
                     .with_colors([rerun::Color::from_rgb(255, 120, 0)])
                     .with_radii([0.1f32]),
-            ));
+            );
         }
-        self.ok(self.rec.log("world/actors", &boxes(actors)));
-        self.ok(self.rec.log(
+        self.log("world/actors", &boxes(actors));
+        self.log(
             "world/lights",
             &rerun::Points3D::new(
                 lights
@@ -212,7 +279,7 @@ impl Recorder {
             .with_colors(lights.iter().map(|(_, c, _)| colour(*c)))
             .with_labels(lights.iter().map(|(_, _, l)| l.clone()))
             .with_radii([0.6f32]),
-        ));
+        );
     }
 
     /// Which safety constraints fired this tick (while LLM-RCO drives).
@@ -228,10 +295,10 @@ impl Recorder {
     fn series_inner(&self, s: Option<&TickSeries>, constraints: &[(&str, bool)]) {
         let Some(s) = s else {
             for (name, on) in constraints {
-                self.ok(self.rec.log(
+                self.log(
                     format!("plots/constraints/{name}"),
                     &rerun::Scalars::single(if *on { 1.0 } else { 0.0 }),
-                ));
+                );
             }
             return;
         };
@@ -244,13 +311,13 @@ impl Recorder {
             ("yaw_rate_rps", s.yaw_rate_rps),
             ("route_completion", s.route_completion),
         ] {
-            self.ok(self.rec.log(format!("plots/{name}"), &rerun::Scalars::single(v)));
+            self.log(format!("plots/{name}"), &rerun::Scalars::single(v));
         }
         for (name, on) in constraints {
-            self.ok(self.rec.log(
+            self.log(
                 format!("plots/constraints/{name}"),
                 &rerun::Scalars::single(if *on { 1.0 } else { 0.0 }),
-            ));
+            );
         }
     }
 
@@ -261,14 +328,36 @@ impl Recorder {
         } else {
             rerun::TextLogLevel::INFO
         };
-        self.ok(self
-            .rec
-            .log(path, &rerun::TextLog::new(text).with_level(level)));
+        self.log(path, &rerun::TextLog::new(text).with_level(level));
     }
 
-    /// Flushes what is batched, waiting at most half a second.
+    /// Flushes what is batched: the file waiting up to 2 s, the viewer up to 0.5 s (a failed
+    /// viewer flush ends streaming).
     pub fn flush(&self) {
-        self.ok(self.rec.flush_with_timeout(Duration::from_millis(500)));
+        if let Some(r) = &self.file
+            && let Err(e) = r.flush_with_timeout(Duration::from_secs(2))
+            && !self.warned.replace(true)
+        {
+            log::warn!("recording: {e} (further recording errors are not reported)");
+        }
+        let failed = self
+            .live
+            .borrow()
+            .as_ref()
+            .is_some_and(|r| r.flush_with_timeout(Duration::from_millis(500)).is_err());
+        if failed {
+            self.end_live("the viewer did not take the data in time");
+        }
+    }
+}
+
+/// Drops a stream on a thread of its own (its drop may wait on an absent viewer).
+fn drop_in_background(rec: rerun::RecordingStream) {
+    let spawned = std::thread::Builder::new()
+        .name("rerun-drop".into())
+        .spawn(move || drop(rec));
+    if let Err(e) = spawned {
+        log::warn!("recording: could not drop the stream in the background: {e}");
     }
 }
 

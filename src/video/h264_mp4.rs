@@ -114,9 +114,10 @@ impl VideoWriter {
             let (Some(sps), Some(pps)) = (sps, pps) else {
                 return Err(VideoError::Encoder("the first frame has no SPS/PPS".into()));
             };
-            let file = self.file.take().ok_or_else(|| {
-                VideoError::Encoder("the writer was already finished".into())
-            })?;
+            let file = self
+                .file
+                .take()
+                .ok_or_else(|| VideoError::Encoder("the writer was already finished".into()))?;
             let config = mp4::Mp4Config {
                 major_brand: "isom".parse().map_err(|e| io(&e, &self.path))?,
                 minor_version: 512,
@@ -126,7 +127,8 @@ impl VideoWriter {
                     .collect(),
                 timescale: TIMESCALE,
             };
-            let mut w = mp4::Mp4Writer::write_start(file, &config).map_err(|e| io(&e, &self.path))?;
+            let mut w =
+                mp4::Mp4Writer::write_start(file, &config).map_err(|e| io(&e, &self.path))?;
             w.add_track(&mp4::TrackConfig {
                 track_type: mp4::TrackType::Video,
                 timescale: TIMESCALE,

@@ -167,8 +167,20 @@ pub fn compose(views: &[View<'_>], status: &Status) -> Canvas {
     c.fill(8, y + 12, bar(status.brake), 8, [230, 40, 40]);
     // Steer: a marker on a centred track.
     c.fill(120, y + 6, 100, 4, [40, 40, 40]);
-    c.fill(168 + (status.steer.clamp(-1.0, 1.0) * 48.0) as i64, y, 4, 16, [230, 230, 230]);
-    c.text(240, y, &format!("{:.0} KM/H", status.speed_mps * 3.6), 3, [230, 230, 230]);
+    c.fill(
+        168 + (status.steer.clamp(-1.0, 1.0) * 48.0) as i64,
+        y,
+        4,
+        16,
+        [230, 230, 230],
+    );
+    c.text(
+        240,
+        y,
+        &format!("{:.0} KM/H", status.speed_mps * 3.6),
+        3,
+        [230, 230, 230],
+    );
     if status.overriding {
         c.text(i64::from(w) - 80, y, "RCO", 3, [255, 80, 80]);
     }
