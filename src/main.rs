@@ -313,6 +313,9 @@ enum Command {
         /// Record to this `.rrd` file, to measure the recording's share of the tick.
         #[arg(long)]
         record: Option<PathBuf>,
+        /// Write this MP4, to measure the video's share of the tick.
+        #[arg(long)]
+        video: Option<PathBuf>,
         #[command(flatten)]
         rco: RcoArgs,
         #[command(flatten)]
@@ -464,6 +467,7 @@ fn main() -> anyhow::Result<()> {
             seconds,
             deficit,
             record,
+            video,
             rco: rco_args,
             render,
         } => {
@@ -481,6 +485,7 @@ fn main() -> anyhow::Result<()> {
                     path: record,
                     ..Default::default()
                 },
+                video,
                 ..Default::default()
             };
             let r = rco::closed_loop::run(&config, |_, _, _| {})?;
@@ -500,7 +505,8 @@ fn main() -> anyhow::Result<()> {
                     "world_physics_traffic": t.world_s / total.max(1e-9),
                     "monitor": t.monitor_s / total.max(1e-9),
                 },
-                "record_share_of_tick": config.record.enabled().then(|| t.record_s / total.max(1e-9)),
+                "record_and_video_share_of_tick": (config.record.enabled() || config.video.is_some())
+                    .then(|| t.record_s / total.max(1e-9)),
                 "rco": r.rco.as_ref().map(|x| serde_json::json!({
                     "override_ticks": x.stats.override_ticks,
                     "act_share_of_tick": t.rco_act_s / total.max(1e-9),

@@ -147,7 +147,7 @@ impl VideoWriter {
         let mut sync = false;
         for n in &units {
             let kind = n[0] & 0x1f;
-            if matches!(kind, 7 | 8 | 9) {
+            if matches!(kind, 7..=9) {
                 continue;
             }
             sync |= kind == 5;
