@@ -674,6 +674,20 @@ type RecordedFrame = (
     Vec<crate::deficit::PixelBox>,
 );
 
+/// The deficit regions to show per camera, with their label: LLM-RCO's, found in the pixels,
+/// when it runs (`deficit`), else the painter's (`painted`).
+fn camera_deficits(
+    frames: &[RecordedFrame],
+    rco: Option<&Rco>,
+) -> Vec<(Vec<crate::deficit::PixelBox>, &'static str)> {
+    (0..frames.len())
+        .map(|c| match rco.and_then(Rco::latest_frame) {
+            Some(view) => (view.regions_of(c).map(|r| r.bbox).collect(), "deficit"),
+            None => (frames[c].4.clone(), "painted"),
+        })
+        .collect()
+}
+
 /// Logs one perception frame: images, poses, detections, deficit regions (LLM-RCO's from the
 /// pixels when it runs, else the painter's).
 fn record_frame(
@@ -711,23 +725,16 @@ fn record_frame(
                 .collect()
         })
         .collect();
-    let deficits: Vec<Vec<crate::record::LabelledBox>> = (0..frames.len())
-        .map(|c| match rco.and_then(Rco::latest_frame) {
-            Some(view) => view
-                .regions_of(c)
-                .map(|r| crate::record::LabelledBox {
-                    bbox: r.bbox,
-                    label: "deficit".into(),
-                })
-                .collect(),
-            None => frames[c]
-                .4
-                .iter()
-                .map(|&bbox| crate::record::LabelledBox {
+    let deficits: Vec<Vec<crate::record::LabelledBox>> = camera_deficits(frames, rco)
+        .into_iter()
+        .map(|(boxes, label)| {
+            boxes
+                .into_iter()
+                .map(|bbox| crate::record::LabelledBox {
                     bbox,
-                    label: "painted".into(),
+                    label: label.into(),
                 })
-                .collect(),
+                .collect()
         })
         .collect();
     rec.cameras(&cams, &dets, &deficits);
@@ -904,11 +911,9 @@ fn video_frame(
                 .collect()
         })
         .collect();
-    let deficits: Vec<Vec<crate::deficit::PixelBox>> = (0..frames.len())
-        .map(|c| match rco.and_then(Rco::latest_frame) {
-            Some(view) => view.regions_of(c).map(|r| r.bbox).collect(),
-            None => frames[c].4.clone(),
-        })
+    let deficits: Vec<Vec<crate::deficit::PixelBox>> = camera_deficits(frames, rco)
+        .into_iter()
+        .map(|(boxes, _)| boxes)
         .collect();
     let views: Vec<crate::video::mosaic::View<'_>> = frames
         .iter()
