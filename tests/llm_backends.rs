@@ -23,6 +23,7 @@ use rco::rco::scene::{
 use rco::rco::short_term_motion_planner::{MotionPlanRequest, ObservedConditions};
 use rco::world::atmosphere::{Daylight, Weather};
 use support::fake_llm::{Answer, FakeLlm, Shape, rules_answer, user_text, wrap_content};
+use support::files::files as walk;
 
 fn frame(index: u64) -> FrameView {
     let cal = CameraCalibration {
@@ -327,19 +328,6 @@ fn the_cache_replays_offline_and_a_corrupt_entry_is_a_miss() {
     let mut r = LlmReasoner::new(&c).expect("reasoner");
     assert!(r.hazard_inference(&hi_request()).is_err());
     assert_eq!(r.stats().failures["replay_miss"], 1);
-}
-
-fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(dir).expect("dir").flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            out.extend(walk(&p));
-        } else {
-            out.push(p);
-        }
-    }
-    out
 }
 
 #[test]

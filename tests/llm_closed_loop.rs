@@ -11,6 +11,7 @@ use std::path::Path;
 use std::process::Command;
 
 use support::fake_llm::{Answer, FakeLlm, Shape};
+use support::files::files;
 
 const KEY: &str = "sk-rco-test-7f3a9c1e5b2d4a6f8e0c";
 
@@ -36,19 +37,6 @@ fn rco(args: &[&str], results: &Path) -> (serde_json::Value, String, String) {
     assert!(out.status.success(), "rco failed: {stderr}");
     let json = serde_json::from_str(&stdout).expect("one JSON object");
     (json, stdout, stderr)
-}
-
-fn files(dir: &Path) -> Vec<std::path::PathBuf> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(dir).expect("dir").flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            out.extend(files(&p));
-        } else {
-            out.push(p);
-        }
-    }
-    out
 }
 
 #[test]
