@@ -102,6 +102,73 @@ fn front_view(
     (out, by_name)
 }
 
+#[test]
+fn frustum_culling_changes_no_pixel() {
+    // Downtown with parked cars and an actor of each class near the ego: every camera drops
+    // the geoms it cannot see, and its colour, depth and segmentation stay the same.
+    let town = Arc::new(Town::load("downtown").expect("loads"));
+    let pool = ActorPool {
+        vehicles: 2,
+        pedestrians: 2,
+        bicycles: 1,
+    };
+    let model = town
+        .compile(&Atmosphere::default(), pool, 1)
+        .load()
+        .expect("compiles");
+    let mut sim = Simulation::new(model, 0.9).expect("binds");
+    sim.place_ego(60.0, -1.75, 0.0);
+    let mut traffic = Traffic::spawn(
+        town.clone(),
+        &sim,
+        pool,
+        Density::None,
+        1,
+        [60.0, -1.75],
+        ActorPool::default(),
+    )
+    .expect("spawns");
+    for (class, at, yaw) in [
+        (ObjectClass::Vehicle, [75.0, -1.75], 0.0),
+        (ObjectClass::Pedestrian, [70.0, 4.0], 1.57),
+        (ObjectClass::Bicycle, [66.0, -4.0], 0.0),
+        (ObjectClass::Vehicle, [40.0, -1.75], 0.0),
+    ] {
+        let actor = traffic.reserved(class, 1)[0];
+        traffic.activate(actor, Motion::Parked { at, yaw_rad: yaw });
+    }
+    let state = sim.ego_state();
+    traffic.step(&mut sim, &state);
+    sim.data_mut().forward();
+    let mut renderer = CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL");
+    for cam in sim.ego().cameras {
+        renderer.set_frustum_culling(true);
+        let culled = renderer
+            .render(sim.data_mut(), cam, Passes::ALL)
+            .expect("renders");
+        let dropped = renderer.culled_geoms();
+        renderer.set_frustum_culling(false);
+        let full = renderer
+            .render(sim.data_mut(), cam, Passes::ALL)
+            .expect("renders");
+        assert_eq!(renderer.culled_geoms(), 0);
+        assert!(dropped > 50, "camera {cam} culled only {dropped} geoms");
+        assert!(
+            visible_objects(&full.segmentation, renderer.objects()).len() > 3,
+            "camera {cam} sees too little for the comparison to mean anything"
+        );
+        assert!(culled.rgb == full.rgb, "camera {cam}: colour differs");
+        assert!(
+            culled.depth_m == full.depth_m,
+            "camera {cam}: depth differs"
+        );
+        assert!(
+            culled.segmentation == full.segmentation,
+            "camera {cam}: segmentation differs"
+        );
+    }
+}
+
 fn find(view: &[(ObjectClass, u64, f64)], class: ObjectClass) -> (u64, f64) {
     view.iter()
         .find(|(c, _, _)| *c == class)

@@ -10,6 +10,7 @@ use mujoco_rs::wrappers::mj_model::traits::ModelType;
 
 use super::RenderError;
 use super::egl_context::HeadlessGl;
+use super::frustum::cull_scene;
 use super::objects::ObjectTable;
 use super::preset::RenderConfig;
 
@@ -69,6 +70,10 @@ pub struct CameraRenderer {
     far_m: f32,
     raw_rgb: Vec<u8>,
     raw_depth: Vec<f32>,
+    /// Drop geoms outside the camera's frustum before drawing.
+    frustum_culling: bool,
+    /// Geoms the last render culled.
+    culled_geoms: usize,
 }
 
 impl std::fmt::Debug for CameraRenderer {
@@ -101,6 +106,11 @@ impl CameraRenderer {
             vis.global.offwidth = config.width as i32;
             vis.global.offheight = config.height as i32;
             vis.quality.offsamples = config.preset.msaa_samples();
+            if let Some(t) = config.preset.tessellation() {
+                vis.quality.numslices = t.slices;
+                vis.quality.numstacks = t.stacks;
+                vis.quality.numquads = t.quads;
+            }
         }
         let gl = HeadlessGl::open()?;
         // SAFETY: `gl` was just made current on this thread and outlives `context` (field
@@ -137,12 +147,26 @@ impl CameraRenderer {
             far_m: map.zfar * extent,
             raw_rgb: vec![0; pixels * 3],
             raw_depth: vec![0.0; pixels],
+            frustum_culling: config.preset.culls_to_frustum(),
+            culled_geoms: 0,
         })
     }
 
     /// The configuration.
     pub fn config(&self) -> RenderConfig {
         self.config
+    }
+
+    /// Turns view-frustum culling on or off (on by default where the preset allows it; it
+    /// stays off with shadows or reflections). The images are the same either way: this is
+    /// for benchmarks and for the test that shows it.
+    pub fn set_frustum_culling(&mut self, on: bool) {
+        self.frustum_culling = on && self.config.preset.culls_to_frustum();
+    }
+
+    /// How many geoms the last render dropped as outside the camera's view.
+    pub fn culled_geoms(&self) -> usize {
+        self.culled_geoms
     }
 
     /// The objects segmentation indices refer to.
@@ -181,6 +205,13 @@ impl CameraRenderer {
         let mut camera = MjvCamera::new_fixed(camera_id);
         self.scene
             .update(data, &self.option, &MjvPerturb::default(), &mut camera);
+        if self.frustum_culling {
+            let aspect = self.config.width as f32 / self.config.height as f32;
+            // SAFETY: the scene was just updated; only its geom list is filtered.
+            self.culled_geoms = unsafe { cull_scene(self.scene.ffi_mut(), aspect) };
+        } else {
+            self.culled_geoms = 0;
+        }
         let (w, h) = (self.config.width as usize, self.config.height as usize);
         let viewport = MjrRectangle::new(0, 0, w as i32, h as i32);
         let mut frame = CameraFrame {

@@ -4,13 +4,14 @@
 
 pub mod camera_renderer;
 pub mod egl_context;
+pub mod frustum;
 pub mod image_files;
 pub mod objects;
 pub mod preset;
 
 pub use camera_renderer::{CameraFrame, CameraRenderer, Passes};
 pub use objects::{ObjectInfo, ObjectTable, VisibleObject, visible_objects};
-pub use preset::{RenderConfig, RenderPreset};
+pub use preset::{RenderConfig, RenderPreset, Tessellation};
 
 /// Rendering errors.
 #[derive(Debug, thiserror::Error)]
