@@ -303,6 +303,9 @@ pub fn run(
         )),
         _ => None,
     };
+    if let Some(rco) = rco.as_mut() {
+        rco.keep_exchanges(recorder.is_some());
+    }
     let mut standstill_since: Option<f64> = None;
     let mut longest_standstill_s: f64 = 0.0;
     let mut camera_frames = Vec::with_capacity(3);
@@ -384,7 +387,7 @@ pub fn run(
             if let Some(rec) = &recorder {
                 let t_rec = Instant::now();
                 rec.set_time(world.sim.time_s(), step as i64);
-                record_frame(rec, &camera_frames, &detections, rco.as_ref());
+                record_frame(rec, &camera_frames, &detections, rco.as_ref(), r.objects());
                 record_world(rec, &world, &mut recorded);
                 timing.record_s += t_rec.elapsed().as_secs_f64();
             }
@@ -416,6 +419,9 @@ pub fn run(
             if let Some(rec) = &recorder {
                 let t_rec = Instant::now();
                 rec.set_time(obs.time_s, step as i64);
+                if let Some(rco) = rco.as_mut() {
+                    record_exchanges(rec, &rco.take_exchanges());
+                }
                 record_tick(
                     rec,
                     &obs,
@@ -695,6 +701,7 @@ fn record_frame(
     frames: &[RecordedFrame],
     detections: &[Detection],
     rco: Option<&Rco>,
+    objects: &crate::render::ObjectTable,
 ) {
     let cams: Vec<crate::record::CameraLog<'_>> = frames
         .iter()
@@ -737,7 +744,7 @@ fn record_frame(
                 .collect()
         })
         .collect();
-    rec.cameras(&cams, &dets, &deficits);
+    rec.cameras(&cams, &dets, &deficits, objects);
 }
 
 /// Logs the ego, its trail, the actors and the lights (the observer's privileged view).
@@ -795,6 +802,42 @@ fn record_world(rec: &crate::record::Recorder, world: &TownWorld, state: &mut Re
         })
         .collect();
     rec.world(&ego, Some(&state.trail), &actors, &lights);
+}
+
+/// Logs each LLM exchange of this tick under `events/llm`, its images as references to the
+/// camera frames already in the recording.
+fn record_exchanges(rec: &crate::record::Recorder, exchanges: &[crate::rco::ReasonerExchange]) {
+    for e in exchanges {
+        rec.event("events/llm", &exchange_text(e), e.outcome != "ok");
+    }
+}
+
+/// An LLM exchange as readable text.
+pub fn exchange_text(e: &crate::rco::ReasonerExchange) -> String {
+    use std::fmt::Write as _;
+    let mut out = format!("{} · {} · {}\n", e.call, e.model, e.outcome);
+    if !e.images.is_empty() {
+        out.push_str("images:");
+        for i in &e.images {
+            let _ = write!(
+                out,
+                " {} @ {:.2} s (frame {});",
+                i.entity_path(),
+                i.time_s,
+                i.frame
+            );
+        }
+        out.push('\n');
+    }
+    let _ = write!(
+        out,
+        "--- system ---\n{}\n--- user ---\n{}\n",
+        e.system, e.user
+    );
+    for (n, r) in e.replies.iter().enumerate() {
+        let _ = write!(out, "--- reply {} ---\n{r}\n", n + 1);
+    }
+    out
 }
 
 /// Logs the car's series, the constraints that fired and LLM-RCO's events of this tick.

@@ -211,9 +211,13 @@ enum Command {
         /// rerun+http://127.0.0.1:9876/proxy). May be combined with --record.
         #[arg(long, num_args = 0..=1, default_missing_value = "")]
         connect: Option<String>,
-        /// Also record the clean frames and depth.
+        /// Also record the clean frames, segmentation and depth.
         #[arg(long)]
         record_clean: bool,
+        /// The viewer layout sent with the recording: `builtin` (viz/blueprint.toml), `none`
+        /// (the viewer's own), or a layout file like viz/blueprint.toml.
+        #[arg(long, default_value = "builtin", value_name = "builtin|none|FILE")]
+        blueprint: String,
         /// Write an H.264 MP4 of the three cameras with overlays (one frame per perception frame).
         #[arg(long)]
         video: Option<PathBuf>,
@@ -374,6 +378,7 @@ fn main() -> anyhow::Result<()> {
             record,
             connect,
             record_clean,
+            blueprint,
             video,
             rco: rco_args,
             render,
@@ -418,6 +423,7 @@ fn main() -> anyhow::Result<()> {
                     connect,
                     clean_frames: record_clean,
                     flush_every_ticks: 0,
+                    layout: rco::record::LayoutChoice::parse(&blueprint),
                 },
                 video,
                 ..Default::default()

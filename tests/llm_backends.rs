@@ -234,6 +234,67 @@ fn truncated_json_gets_one_repair() {
 }
 
 #[test]
+fn exchanges_keep_the_prompt_every_reply_and_image_references() {
+    let server = FakeLlm::start(|n, rec| {
+        if n == 0 {
+            Answer::Content("{\"hazards\": [{\"object\": \"pedes".into())
+        } else {
+            Answer::Raw(
+                200,
+                vec![],
+                wrap_content(Shape::OpenAi, &rules_answer(&rec.body)),
+            )
+        }
+    });
+    let mut r = reasoner(&server, Preset::Vllm);
+    // Not kept until asked for.
+    r.hazard_inference(&hi_request()).expect("an answer");
+    assert!(r.take_exchanges().is_empty());
+    r.keep_exchanges(true);
+    r.hazard_inference(&hi_request()).expect("an answer");
+    let kept = r.take_exchanges();
+    assert_eq!(kept.len(), 1, "{kept:?}");
+    let e = &kept[0];
+    assert_eq!(e.call, "hazard_inference");
+    assert_eq!(e.model, "test-model");
+    assert_eq!(e.outcome, "ok");
+    // The cache-less second call answered straight away: one reply.
+    assert_eq!(e.replies.len(), 1);
+    assert!(e.user.contains("\"regions\""), "{}", e.user);
+    assert!(!e.system.is_empty());
+    // Three frames of three cameras, as references, not pixels.
+    assert_eq!(e.images.len(), 9);
+    assert_eq!(e.images[1].camera, "front");
+    assert_eq!(e.images[1].entity_path(), "world/cameras/front/rgb");
+    assert!(e.images.iter().all(|i| i.frame <= 2));
+    let text = rco::closed_loop::exchange_text(e);
+    assert!(
+        text.contains("world/cameras/front/rgb @ 0.40 s (frame 2)"),
+        "{text}"
+    );
+    assert!(
+        !text.contains("base64"),
+        "images are referenced, not copied"
+    );
+    // Taken once.
+    assert!(r.take_exchanges().is_empty());
+
+    // A reply that stays invalid keeps both rounds and says so.
+    let server = FakeLlm::start(|_, _| Answer::Content("not json at all".into()));
+    let mut r = reasoner(&server, Preset::Vllm);
+    r.keep_exchanges(true);
+    assert!(r.hazard_inference(&hi_request()).is_err());
+    let kept = r.take_exchanges();
+    assert_eq!(kept.len(), 1);
+    assert_eq!(kept[0].replies, ["not json at all", "not json at all"]);
+    assert!(
+        kept[0].outcome.starts_with("invalid"),
+        "{}",
+        kept[0].outcome
+    );
+}
+
+#[test]
 fn schema_violations_fall_back_after_the_repair() {
     // An unknown action token, twice.
     let bad = r#"{"strategy": "move", "steps": [{"condition": "consistent_deficit&no_immediate_hazard", "action": {"behavior": "fly", "speed": "constant_speed"}}], "wait_s": null, "move_trigger": null, "rationale": "x"}"#;

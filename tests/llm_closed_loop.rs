@@ -57,15 +57,18 @@ fn an_episode_through_http_replays_from_the_cache_and_leaks_no_key() {
     let cache = tmp.path().join("cache");
     let cache_arg = cache.display().to_string();
     let results = tmp.path().join("live.json");
-    let (live, live_out, live_err) = rco(
-        &[
-            "--llm-base-url",
-            &server.base_url,
-            "--llm-cache",
-            &cache_arg,
-        ],
-        &results,
-    );
+    let recording = tmp.path().join("live.rrd");
+    let recording_arg = recording.display().to_string();
+    let mut args = vec![
+        "--llm-base-url",
+        &server.base_url,
+        "--llm-cache",
+        &cache_arg,
+    ];
+    if cfg!(feature = "record") {
+        args.extend(["--record", &recording_arg]);
+    }
+    let (live, live_out, live_err) = rco(&args, &results);
     let llm = &live["llm"];
     assert!(
         llm["calls"]["hazard_inference"].as_u64().unwrap_or(0) >= 1,
@@ -93,6 +96,25 @@ fn an_episode_through_http_replays_from_the_cache_and_leaks_no_key() {
     let first = &server.recorded()[0].body;
     assert!(first.to_string().contains("data:image/jpeg;base64,"));
     drop(server);
+    // The recording logged every LLM call: prompt and replies, once each.
+    #[cfg(feature = "record")]
+    {
+        let calls: u64 = llm["calls"]
+            .as_object()
+            .expect("calls per module")
+            .values()
+            .filter_map(serde_json::Value::as_u64)
+            .sum();
+        let s = support::rrd::stores(&recording);
+        // The layout's LLM view has its entity.
+        assert!(s.blueprint.contains_key("/viewport"));
+        assert_eq!(
+            s.recording.get("/events/llm").copied().unwrap_or(0) as u64,
+            calls,
+            "{:?}",
+            s.recording
+        );
+    }
 
     let replay_results = tmp.path().join("replay.json");
     let (replayed, replay_out, replay_err) = rco(
@@ -115,6 +137,10 @@ fn an_episode_through_http_replays_from_the_cache_and_leaks_no_key() {
     let mut artefacts = vec![live_out, live_err, replay_out, replay_err];
     for p in [results, replay_results] {
         artefacts.push(std::fs::read_to_string(p).expect("results file"));
+    }
+    if cfg!(feature = "record") {
+        let bytes = std::fs::read(&recording).expect("recording");
+        artefacts.push(String::from_utf8_lossy(&bytes).into_owned());
     }
     for p in files(&cache) {
         artefacts

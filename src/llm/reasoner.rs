@@ -20,10 +20,13 @@ use crate::llm::ledger::{FailureKind, LlmStats, Price};
 use crate::llm::messages::{ChatPrompt, chat_body, image_data_url};
 use crate::llm::reply::{ChatReply, extract_json, preview_str};
 use crate::rco::hazard_inference::{HazardInferenceReply, HazardInferenceRequest};
-use crate::rco::reasoner::{Reasoner, ReasonerError, SafetyConstraintRequest};
+use crate::rco::reasoner::{
+    ImageRef, Reasoner, ReasonerError, ReasonerExchange, SafetyConstraintRequest,
+};
 use crate::rco::safety_constraint_module::SafetyConstraints;
 use crate::rco::scene::FrameView;
 use crate::rco::short_term_motion_planner::{MotionPlanReply, MotionPlanRequest};
+use crate::vehicle::CAMERA_LABELS;
 
 /// The prompt version recorded with every call.
 pub const PROMPT_VERSION: &str = "v1";
@@ -114,6 +117,8 @@ pub struct LlmReasoner {
     prompts: Prompts,
     prices: BTreeMap<String, Price>,
     stats: LlmStats,
+    /// Kept exchanges, while the recording wants them.
+    exchanges: Option<Vec<ReasonerExchange>>,
 }
 
 impl std::fmt::Debug for LlmReasoner {
@@ -169,6 +174,7 @@ impl LlmReasoner {
             prompts,
             prices,
             stats: LlmStats::new(),
+            exchanges: None,
         })
     }
 
@@ -224,23 +230,42 @@ impl LlmReasoner {
             .replace("{{schema}}", &schema_text)
     }
 
-    fn images(&self, module: Module, frames: &[&FrameView]) -> Vec<String> {
+    /// The images a call carries (data URLs), and where each came from.
+    fn images(&self, module: Module, frames: &[&FrameView]) -> (Vec<String>, Vec<ImageRef>) {
         let cfg = &self.endpoints[module.index()].config.images;
         let chosen: Vec<&FrameView> = match cfg.frames {
             ImageFrames::None => vec![],
             ImageFrames::Latest => frames.last().copied().into_iter().collect(),
             ImageFrames::All => frames.to_vec(),
         };
-        let mut out = Vec::new();
+        let mut urls = Vec::new();
+        let mut refs = Vec::new();
         for f in chosen {
-            for img in &f.images {
+            for (camera, img) in f.images.iter().enumerate() {
                 match image_data_url(img, cfg) {
-                    Ok(url) => out.push(url),
+                    Ok(url) => {
+                        urls.push(url);
+                        refs.push(ImageRef {
+                            camera: CAMERA_LABELS
+                                .get(camera)
+                                .map_or_else(|| format!("camera_{camera}"), |l| (*l).to_string()),
+                            frame: f.index,
+                            time_s: f.time_s,
+                        });
+                    }
                     Err(e) => log::warn!("LLM-RCO: a frame could not be encoded: {e}"),
                 }
             }
         }
-        out
+        (urls, refs)
+    }
+
+    /// Keeps an exchange if the recording wants it.
+    fn keep(&mut self, exchange: Option<ReasonerExchange>, outcome: String) {
+        if let (Some(list), Some(mut e)) = (self.exchanges.as_mut(), exchange) {
+            e.outcome = outcome;
+            list.push(e);
+        }
     }
 
     /// One answer: from the cache, or from the server (then cached).
@@ -295,16 +320,28 @@ impl LlmReasoner {
         &mut self,
         module: Module,
         request: Value,
-        images: Vec<String>,
+        (images, image_refs): (Vec<String>, Vec<ImageRef>),
         validate: impl Fn(&T) -> Result<(), String>,
     ) -> Result<T, ReasonerError> {
         *self.stats.calls.entry(module.key()).or_default() += 1;
+        let mut exchange = self.exchanges.is_some().then(|| ReasonerExchange {
+            call: module.key().to_string(),
+            model: self.endpoints[module.index()].model.clone(),
+            system: self.prompts.system.clone(),
+            user: String::new(),
+            images: image_refs,
+            replies: Vec::new(),
+            outcome: String::new(),
+        });
         let schema = serde_json::to_value(schemars::schema_for!(T)).unwrap_or(Value::Null);
         let mut history: Vec<(String, String)> = Vec::new();
         let mut schema_retry = true;
         loop {
             let mode = self.modes[module.index()];
             let user = self.user_text(module, &request, &schema, mode);
+            if let Some(e) = exchange.as_mut() {
+                e.user.clone_from(&user);
+            }
             let prompt = ChatPrompt {
                 system: &self.prompts.system,
                 user: &user,
@@ -337,6 +374,7 @@ impl LlmReasoner {
                 }
                 Err(f) => {
                     self.stats.fallbacks += 1;
+                    self.keep(exchange, format!("failed: {f}"));
                     return Err(match f.kind {
                         FailureKind::Timeout => {
                             ReasonerError::Timeout(self.endpoints[module.index()].config.timeout_s)
@@ -345,6 +383,9 @@ impl LlmReasoner {
                     });
                 }
             };
+            if let Some(e) = exchange.as_mut() {
+                e.replies.push(reply.content.clone());
+            }
             let parsed = extract_json(&reply.content)
                 .map_err(|e| (FailureKind::InvalidJson, e))
                 .and_then(|v| {
@@ -357,7 +398,10 @@ impl LlmReasoner {
                         .map_err(|e| (FailureKind::SchemaViolation, e))
                 });
             match parsed {
-                Ok(t) => return Ok(t),
+                Ok(t) => {
+                    self.keep(exchange, "ok".into());
+                    return Ok(t);
+                }
                 Err((kind, why)) => {
                     self.stats.fail(kind);
                     if history.is_empty() {
@@ -371,6 +415,7 @@ impl LlmReasoner {
                         continue;
                     }
                     self.stats.fallbacks += 1;
+                    self.keep(exchange, format!("invalid after a repair round: {why}"));
                     return Err(ReasonerError::InvalidReply(format!(
                         "{}: {why} (reply: {})",
                         module.key(),
@@ -444,12 +489,27 @@ impl Reasoner for LlmReasoner {
         self.call(
             Module::SafetyConstraints,
             json,
-            vec![],
+            (vec![], vec![]),
             SafetyConstraints::validate,
         )
     }
 
     fn llm_stats(&self) -> Option<LlmStats> {
         Some(self.stats.clone())
+    }
+
+    fn keep_exchanges(&mut self, on: bool) {
+        match (on, self.exchanges.is_some()) {
+            (true, false) => self.exchanges = Some(Vec::new()),
+            (false, true) => self.exchanges = None,
+            _ => {}
+        }
+    }
+
+    fn take_exchanges(&mut self) -> Vec<ReasonerExchange> {
+        self.exchanges
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
     }
 }

@@ -180,6 +180,16 @@ impl Rco {
         self.reasoner.llm_stats()
     }
 
+    /// Starts (or stops) keeping the reasoner's LLM exchanges (for the recording).
+    pub fn keep_exchanges(&mut self, on: bool) {
+        self.reasoner.keep_exchanges(on);
+    }
+
+    /// The reasoner's LLM exchanges since the last call.
+    pub fn take_exchanges(&mut self) -> Vec<crate::rco::ReasonerExchange> {
+        self.reasoner.take_exchanges()
+    }
+
     /// The decision trace so far.
     pub fn trace(&self) -> &[TickTrace] {
         &self.trace

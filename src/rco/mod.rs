@@ -32,7 +32,7 @@ pub mod trace;
 use serde::{Deserialize, Serialize};
 
 pub use controller::{CameraInput, Rco};
-pub use reasoner::{Reasoner, ReasonerError, ReasonerKind};
+pub use reasoner::{ImageRef, Reasoner, ReasonerError, ReasonerExchange, ReasonerKind};
 pub use trace::{RcoStats, TickTrace};
 
 use action_condition_verifier::VerifierConfig;

@@ -57,6 +57,47 @@ pub struct SafetyConstraintRequest {
     pub ego: EgoBrief,
 }
 
+/// A frame an LLM prompt's image came from. The recording holds the frame at
+/// `world/cameras/{camera}/rgb` at `time_s`, so the prompt refers to it instead of carrying
+/// the pixels a second time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ImageRef {
+    /// `left`, `front` or `right`.
+    pub camera: String,
+    /// Perception frame number.
+    pub frame: u64,
+    /// Simulation time of the frame (s).
+    pub time_s: f64,
+}
+
+impl ImageRef {
+    /// The entity path of the image in a recording.
+    pub fn entity_path(&self) -> String {
+        format!("world/cameras/{}/rgb", self.camera)
+    }
+}
+
+/// One call to a language model as it went over the wire: the prompt text, the images it
+/// carried (as references), every reply (a repair round makes two) and how it ended. For the
+/// recording and for debugging prompts; never holds a key (keys travel in headers only).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReasonerExchange {
+    /// `hazard_inference`, `motion_planning` or `safety_constraints`.
+    pub call: String,
+    /// The model asked.
+    pub model: String,
+    /// The system message.
+    pub system: String,
+    /// The user message's text (of the last round).
+    pub user: String,
+    /// The images after the text.
+    pub images: Vec<ImageRef>,
+    /// The raw replies, one per round.
+    pub replies: Vec<String>,
+    /// `ok`, or what went wrong (the controller then brakes and replans).
+    pub outcome: String,
+}
+
 /// A reasoner: what LLM-RCO asks, typed.
 pub trait Reasoner: Send {
     /// A name for logs and results (model id for LLMs).
@@ -88,6 +129,15 @@ pub trait Reasoner: Send {
     /// The ledger of LLM calls, for reasoners that make them.
     fn llm_stats(&self) -> Option<crate::llm::LlmStats> {
         None
+    }
+
+    /// Starts (or stops) keeping [`ReasonerExchange`]s for [`Reasoner::take_exchanges`].
+    /// Reasoners that do not talk to a model keep none.
+    fn keep_exchanges(&mut self, _on: bool) {}
+
+    /// The exchanges since the last call, oldest first.
+    fn take_exchanges(&mut self) -> Vec<ReasonerExchange> {
+        Vec::new()
     }
 }
 

@@ -20,6 +20,7 @@ impl Recorder {
         _cams: &[CameraLog<'_>],
         _detections: &[Vec<LabelledBox>],
         _deficits: &[Vec<LabelledBox>],
+        _objects: &crate::render::ObjectTable,
     ) {
     }
     pub fn world(

@@ -13,11 +13,16 @@
 //! | `world/actors`, `world/lights` | every actor as a box coloured by class; lamps by state |
 //! | `world/cameras/{left,front,right}` | camera pose and intrinsics (pinhole) |
 //! | `world/cameras/{c}/rgb` | the frame as the agent sees it, deficit painted |
-//! | `world/cameras/{c}/clean`, `…/segmentation`, `…/depth` | on demand (`--record-clean`) |
+//! | `world/cameras/{c}/clean`, `…/segmentation` (class ids), `…/depth` (m) | on demand (`--record-clean`) |
+//! | `world/cameras` | the segmentation classes (annotation context) |
 //! | `world/cameras/{c}/detections`, `…/deficits` | 2-D boxes |
 //! | `plots/{speed_mps,throttle,brake,steer,accel_x_mps2,yaw_rate_rps,route_completion}` | series |
 //! | `plots/constraints/{name}` | 1 while a safety constraint fires |
 //! | `events/infractions`, `events/rco`, `events/scenarios` | text logs |
+//! | `events/llm` | each LLM call: prompt, replies, outcome; images as references to the frames |
+//!
+//! The recording carries a viewer layout (a blueprint) from `viz/blueprint.toml` unless the
+//! configuration names another file or none ([`LayoutChoice`]).
 //!
 //! Scalars and boxes are batched by the SDK; the recorder flushes every `flush_every_ticks` and
 //! at every infraction, with a short timeout, so a crashed episode keeps what it logged; a viewer
@@ -28,6 +33,9 @@
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
+
+pub mod layout;
+pub use layout::{Layout, LayoutChoice, LayoutError};
 
 /// What to record and where.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -41,6 +49,8 @@ pub struct RecordConfig {
     pub clean_frames: bool,
     /// Flush this often (ticks of the control loop; 0: the default, 100).
     pub flush_every_ticks: u64,
+    /// The viewer layout sent with the recording (default: `viz/blueprint.toml`).
+    pub layout: LayoutChoice,
 }
 
 impl RecordConfig {
@@ -62,6 +72,9 @@ pub enum RecordError {
     /// The SDK refused.
     #[error("Rerun: {0}")]
     Sdk(String),
+    /// The layout file is unreadable or invalid.
+    #[error(transparent)]
+    Layout(#[from] LayoutError),
 }
 
 /// One camera's frame for the recording.
@@ -146,6 +159,8 @@ pub fn quaternion_of(m: &[f64; 9]) -> [f64; 4] {
     [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
 }
 
+#[cfg(feature = "record")]
+pub mod blueprint;
 #[cfg(feature = "record")]
 mod rerun_recorder;
 #[cfg(feature = "record")]

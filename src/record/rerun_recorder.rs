@@ -88,12 +88,35 @@ impl Recorder {
         if file.is_none() && live.is_none() && config.path.is_none() {
             log::warn!("recording: nothing to record to");
         }
-        Ok(Self {
+        if let Some(layout) = config.layout.load()? {
+            let blueprint = super::blueprint::blueprint_of(&layout);
+            let activation = rerun::blueprint::BlueprintActivation::default();
+            for rec in file.iter().chain(live.iter()) {
+                blueprint.send(rec, activation).map_err(|e| sdk(&e))?;
+            }
+        }
+        let recorder = Self {
             file,
             live: RefCell::new(live),
             clean_frames: config.clean_frames,
             warned: Cell::new(false),
-        })
+        };
+        if config.clean_frames {
+            // Segmentation pixels are class indices; the classes' names and colours.
+            let classes = crate::world::ObjectClass::ALL.iter().map(|c| {
+                let [r, g, b] = c.color();
+                (
+                    c.index() as u16,
+                    c.label(),
+                    rerun::Rgba32::from_rgb(r, g, b),
+                )
+            });
+            recorder.log_static(
+                "world/cameras",
+                &rerun::AnnotationContext::new(classes.collect::<Vec<_>>()),
+            );
+        }
+        Ok(recorder)
     }
 
     /// Runs `f` on every live stream; a live-stream failure ends streaming.
@@ -171,6 +194,7 @@ impl Recorder {
         cams: &[CameraLog<'_>],
         detections: &[Vec<LabelledBox>],
         deficits: &[Vec<LabelledBox>],
+        objects: &crate::render::ObjectTable,
     ) {
         for (i, c) in cams.iter().enumerate() {
             let base = format!("world/cameras/{}", c.label);
@@ -204,18 +228,28 @@ impl Recorder {
                         &rerun::Image::from_rgb24(clean.to_vec(), [f.width, f.height]),
                     );
                 }
+                if !f.segmentation.is_empty() {
+                    self.log(
+                        format!("{base}/segmentation"),
+                        &rerun::SegmentationImage::new(
+                            objects.class_index_image(&f.segmentation),
+                            rerun::components::ImageFormat::segmentation(
+                                [f.width, f.height],
+                                rerun::ChannelDatatype::U8,
+                            ),
+                        ),
+                    );
+                }
                 if !f.depth_m.is_empty() {
-                    let grey: Vec<u8> = f
-                        .depth_m
-                        .iter()
-                        .flat_map(|&d| {
-                            let v = (255.0 * (1.0 - (d / 80.0).clamp(0.0, 1.0))) as u8;
-                            [v, v, v]
-                        })
-                        .collect();
+                    let bytes: Vec<u8> = f.depth_m.iter().flat_map(|d| d.to_le_bytes()).collect();
                     self.log(
                         format!("{base}/depth"),
-                        &rerun::Image::from_rgb24(grey, [f.width, f.height]),
+                        &rerun::DepthImage::from_data_type_and_bytes(
+                            bytes,
+                            [f.width, f.height],
+                            rerun::ChannelDatatype::F32,
+                        )
+                        .with_meter(1.0f32),
                     );
                 }
             }

@@ -6,7 +6,6 @@ use std::path::Path;
 
 use super::objects::ObjectTable;
 use super::{CameraFrame, RenderError};
-use crate::world::ObjectClass;
 
 fn write_png(
     path: &Path,
@@ -51,11 +50,7 @@ pub fn write_rgb(path: &Path, frame: &CameraFrame) -> Result<(), RenderError> {
 pub fn segmentation_colors(frame: &CameraFrame, objects: &ObjectTable) -> Vec<u8> {
     let mut out = Vec::with_capacity(frame.segmentation.len() * 3);
     for &id in &frame.segmentation {
-        let class = usize::try_from(id)
-            .ok()
-            .and_then(|i| objects.object(i))
-            .map_or(ObjectClass::Sky, |o| o.class);
-        out.extend_from_slice(&class.color());
+        out.extend_from_slice(&objects.class_of_pixel(id).color());
     }
     out
 }

@@ -71,6 +71,22 @@ impl ObjectTable {
     pub fn objects(&self) -> &[ObjectInfo] {
         &self.objects
     }
+
+    /// The class of a segmentation pixel (an object index, or −1 for the sky).
+    pub fn class_of_pixel(&self, id: i32) -> ObjectClass {
+        usize::try_from(id)
+            .ok()
+            .and_then(|i| self.object(i))
+            .map_or(ObjectClass::Sky, |o| o.class)
+    }
+
+    /// A segmentation image as class indices into [`ObjectClass::ALL`].
+    pub fn class_index_image(&self, segmentation: &[i32]) -> Vec<u8> {
+        segmentation
+            .iter()
+            .map(|&id| self.class_of_pixel(id).index() as u8)
+            .collect()
+    }
 }
 
 /// An object seen by a camera, with how many pixels it covers.

@@ -60,6 +60,11 @@ impl ObjectClass {
         Self::Sky,
     ];
 
+    /// The class's position in [`ObjectClass::ALL`].
+    pub fn index(self) -> usize {
+        Self::ALL.iter().position(|c| *c == self).unwrap_or(0)
+    }
+
     /// The class a name denotes, by its leading word.
     pub fn from_name(name: &str) -> Self {
         let head = name.split(['_', '-', '.']).next().unwrap_or("");

@@ -2,3 +2,5 @@
 
 pub mod fake_llm;
 pub mod files;
+#[cfg(feature = "record")]
+pub mod rrd;
