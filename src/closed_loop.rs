@@ -889,7 +889,11 @@ fn record_tick(
     }
     for t in &trace[state.trace_len.min(trace.len())..] {
         if let Some(p) = &t.planned {
-            rec.event("events/rco", &format!("plan: {p}"), false);
+            let text = match &t.plan_detail {
+                Some(d) => format!("plan: {p}\n{d}"),
+                None => format!("plan: {p}"),
+            };
+            rec.event("events/rco", &text, false);
         }
         if let Some(d) = &t.denied {
             rec.event("events/rco", &format!("verifier denied: {d}"), true);

@@ -368,6 +368,7 @@ impl Rco {
         let mut tick = TickTrace {
             time_s: t,
             planned: None,
+            plan_detail: None,
             denied: None,
             step: None,
             constraints: vec![],
@@ -594,10 +595,12 @@ impl Rco {
             step_s: self.config.step_s,
         };
         let plan = self.reasoner.motion_planning(&request).and_then(|r| {
+            let why = r.rationale.clone();
             r.into_plan(self.config.step_limit, self.config.step_s)
+                .map(|p| (p, why))
                 .map_err(crate::rco::reasoner::ReasonerError::InvalidReply)
         });
-        let plan = match plan {
+        let (plan, planner_rationale) = match plan {
             Ok(p) => p,
             Err(e) => return self.fall_back(t, format!("motion planning: {e}"), tick),
         };
@@ -613,6 +616,11 @@ impl Rco {
             plan.strategy.key(),
             plan.steps.len(),
             request.hazards.rationale
+        ));
+        tick.plan_detail = Some(crate::rco::trace::plan_detail(
+            &request.hazards,
+            &plan,
+            &planner_rationale,
         ));
         self.plan = Some(ActivePlan {
             strategy: plan.strategy,

@@ -8,7 +8,72 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::rco::action_mapping::{HighLevelAction, SpeedControl};
+use crate::rco::hazard_inference::HazardInferenceReply;
 use crate::rco::safety_constraint_module::Constraint;
+use crate::rco::short_term_motion_planner::Plan;
+
+/// A plan as readable lines: the hazards, each condition–action step, the wait and trigger of a
+/// stop-observe-move plan, and the planner's rationale.
+pub fn plan_detail(hazards: &HazardInferenceReply, plan: &Plan, planner_rationale: &str) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    if hazards.hazards.is_empty() {
+        out.push_str("hazards: none\n");
+    }
+    for h in &hazards.hazards {
+        let _ = write!(out, "hazard: {} {}", label(&h.object), label(&h.motion));
+        if let Some(d) = h.distance_m {
+            let _ = write!(out, " at {d:.1} m");
+        }
+        if h.near_path {
+            out.push_str(", near the path");
+        }
+        if let Some(r) = h.region {
+            let _ = write!(out, " (region {r})");
+        }
+        out.push('\n');
+    }
+    // Runs of the same step are one line ("3–8.").
+    let mut i = 0;
+    while i < plan.steps.len() {
+        let step = plan.steps[i];
+        let run = plan.steps[i..].iter().take_while(|s| **s == step).count();
+        let numbers = if run > 1 {
+            format!("{}–{}", i + 1, i + run)
+        } else {
+            format!("{}", i + 1)
+        };
+        let _ = writeln!(
+            out,
+            "{numbers}. if {} → {} / {}",
+            label(&step.condition),
+            label(&step.action.behavior),
+            step.action.speed.key()
+        );
+        i += run;
+    }
+    if let Some(trigger) = plan.move_trigger {
+        let _ = writeln!(
+            out,
+            "wait {:.1} s, then move when {}",
+            plan.wait_s,
+            label(&trigger)
+        );
+    }
+    if plan.truncated > 0 {
+        let _ = writeln!(out, "({} steps beyond the limit dropped)", plan.truncated);
+    }
+    let _ = write!(out, "planner: {planner_rationale}");
+    out
+}
+
+/// A value's JSON name (`"pedestrian"` → `pedestrian`).
+fn label<T: Serialize>(value: &T) -> String {
+    serde_json::to_value(value)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .unwrap_or_else(|| "?".into())
+}
 
 /// What happened on one tick while overriding.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -18,6 +83,10 @@ pub struct TickTrace {
     /// A plan was made this tick, and why.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub planned: Option<String>,
+    /// The plan in full: the hazards inferred, the condition–action list, the wait and move
+    /// trigger, the planner's rationale.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plan_detail: Option<String>,
     /// A condition failed this tick, and how.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub denied: Option<String>,
@@ -101,5 +170,56 @@ impl RcoStats {
             .iter()
             .map(|(k, &n)| (*k, 100.0 * n as f64 / (total.max(1)) as f64))
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rco::action_mapping::{DrivingBehavior, SpeedControl};
+    use crate::rco::hazard_inference::{Hazard, HazardMotion, HazardObject, Strategy};
+    use crate::rco::short_term_motion_planner::{Condition, MoveTrigger, PlannedStep};
+
+    #[test]
+    fn a_plan_reads_as_hazards_steps_and_trigger() {
+        let step = |behavior, speed| PlannedStep {
+            condition: Condition::for_hazard(false),
+            action: HighLevelAction { behavior, speed },
+        };
+        let hazards = HazardInferenceReply {
+            hazards: vec![Hazard {
+                object: HazardObject::Pedestrian,
+                motion: HazardMotion::Static,
+                region: Some(0),
+                distance_m: Some(12.04),
+                near_path: true,
+            }],
+            strategy: Strategy::StopObserveMove,
+            rationale: "a person".into(),
+        };
+        let plan = Plan {
+            strategy: Strategy::StopObserveMove,
+            steps: vec![
+                step(DrivingBehavior::MoveForward, SpeedControl::Deceleration),
+                step(DrivingBehavior::Stop, SpeedControl::DecelerationToZero),
+                step(DrivingBehavior::Stop, SpeedControl::DecelerationToZero),
+            ],
+            wait_s: 2.0,
+            move_trigger: Some(MoveTrigger::DeficitClearOfPath),
+            truncated: 0,
+        };
+        let text = plan_detail(&hazards, &plan, "stop short");
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            lines,
+            [
+                "hazard: pedestrian static at 12.0 m, near the path (region 0)",
+                "1. if consistent_deficit&no_immediate_hazard → move_forward / deceleration",
+                "2–3. if consistent_deficit&no_immediate_hazard → stop / deceleration_to_zero",
+                "wait 2.0 s, then move when deficit_clear_of_path",
+                "planner: stop short",
+            ],
+            "{text}"
+        );
     }
 }
