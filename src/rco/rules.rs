@@ -200,6 +200,69 @@ impl RulesReasoner {
     }
 }
 
+/// The state of the signal head that governs the route's approach to junction `j`, as the
+/// front camera reads it: of the lights it sees, the nearest one beyond the stop line and
+/// within 4 m of the approach's last 5 m before the line, extended straight through the
+/// junction (heads hang over the lanes they govern; the heads of the crossing roads stand off
+/// to the sides; the route may turn inside the junction, the head does not move with it).
+fn governing_light(
+    frame: &FrameView,
+    nav: &NavigationBrief,
+    j: &crate::rco::scene::JunctionBrief,
+) -> Option<LightState> {
+    // The approach is straight up to the line; inside the junction the route may turn.
+    let line_s = (j.stop_line_m + FRONT_OVERHANG_M).max(0.0);
+    let a = point_along(&nav.path_ahead_car_m, line_s)?;
+    let back = point_along(&nav.path_ahead_car_m, (line_s - 5.0).max(0.0))?;
+    let (back, a) = if (a[0] - back[0]).hypot(a[1] - back[1]) < 1.0 {
+        (a, point_along(&nav.path_ahead_car_m, line_s + 5.0)?)
+    } else {
+        (back, a)
+    };
+    let b = [2.0 * a[0] - back[0], 2.0 * a[1] - back[1]];
+    let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+    if len < 1e-6 {
+        return None;
+    }
+    let dir = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
+    frame
+        .detections
+        .iter()
+        .filter(|d| d.class == ObjectClass::TrafficLight && d.camera == 1)
+        .filter_map(|d| {
+            let rel = [d.car_xy_m[0] - a[0], d.car_xy_m[1] - a[1]];
+            let along = rel[0] * dir[0] + rel[1] * dir[1];
+            let across = (rel[1] * dir[0] - rel[0] * dir[1]).abs();
+            (along > 2.0 && across < 4.0).then_some((along, d.light?))
+        })
+        .min_by(|x, y| x.0.total_cmp(&y.0))
+        .map(|(_, l)| l)
+}
+
+/// The point `s` metres along a polyline (clamped to its ends); the last segment is extended
+/// past the end.
+fn point_along(points: &[[f64; 2]], s: f64) -> Option<[f64; 2]> {
+    let mut left = s.max(0.0);
+    for w in points.windows(2) {
+        let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        if left <= len || len < 1e-9 {
+            let t = if len < 1e-9 { 0.0 } else { left / len };
+            return Some([
+                w[0][0] + t * (w[1][0] - w[0][0]),
+                w[0][1] + t * (w[1][1] - w[0][1]),
+            ]);
+        }
+        left -= len;
+    }
+    // Past the end: along the last segment.
+    let [p, q] = points.windows(2).last().map(|w| [w[0], w[1]])?;
+    let len = (q[0] - p[0]).hypot(q[1] - p[1]).max(1e-9);
+    Some([
+        q[0] + left * (q[0] - p[0]) / len,
+        q[1] + left * (q[1] - p[1]) / len,
+    ])
+}
+
 impl Reasoner for RulesReasoner {
     fn name(&self) -> String {
         "rules".into()
@@ -369,9 +432,16 @@ impl Reasoner for RulesReasoner {
 
 impl RulesReasoner {
     /// The target speed for moving on, and why.
-    fn target_speed(&self, request: &MotionPlanRequest) -> (f64, String) {
+    /// The speed to hold, why, and where the car must have stopped (m ahead of its front), if
+    /// anywhere: a red light seen ahead, the map's stop sign, a hidden road user on the path.
+    fn target_speed(&self, request: &MotionPlanRequest) -> (f64, String, Option<f64>) {
         let nav = &request.navigation;
         let frame = &request.frame;
+        let v0 = request.ego.speed_mps.max(0.0);
+        let mut stop_at: Option<f64> = None;
+        let mut stop_by = |gap: f64| {
+            stop_at = Some(stop_at.map_or(gap, |s: f64| s.min(gap)));
+        };
         let mut target = nav.speed_limit_mps.min(50.0 / 3.6).min(nav.curve_speed_mps);
         let mut why = "cruise".to_owned();
         let cap = |v: f64, reason: String, target: &mut f64, why: &mut String| {
@@ -420,6 +490,7 @@ impl RulesReasoner {
                             &mut target,
                             &mut why,
                         );
+                        stop_by(gap - 4.0);
                     } else if off < NEAR_PATH_M + 1.0 {
                         let v = (0.6 * nav.speed_limit_mps)
                             .max(3.0)
@@ -461,24 +532,34 @@ impl RulesReasoner {
                 &mut target,
                 &mut why,
             );
+            // A person or a cyclist in the corridor is stopped for; a car ahead is followed,
+            // unless it is already closer than braking at 3 m/s² and a 4 m margin allow.
+            if d.class != ObjectClass::Vehicle || gap < v0 * v0 / 6.0 + 4.0 {
+                stop_by(gap - 2.0);
+            }
         }
         if let Some(j) = nav
             .next_junction
             .filter(|j| j.stop_line_m > -1.0 && j.stop_line_m < 70.0)
         {
-            let red = frame.detections.iter().any(|d| {
-                d.class == ObjectClass::TrafficLight
-                    && matches!(d.light, Some(LightState::Red | LightState::Yellow))
-                    && d.car_xy_m[0] > 0.0
-                    && d.camera == 1
-            });
+            // Red, or yellow early enough to stop for, on the head that governs the approach.
+            let red = match governing_light(frame, nav, &j) {
+                // Past the line, the junction is cleared, not stopped in.
+                _ if j.stop_line_m <= 0.0 => false,
+                Some(LightState::Red) => true,
+                Some(LightState::Yellow) => j.stop_line_m > v0 * v0 / (2.0 * 3.5),
+                _ => false,
+            };
             if j.control == JunctionControl::Signal && red {
+                // Never speed up toward a red light; stop at the line, planned gently enough
+                // that the controls' lag still ends before it.
                 cap(
-                    stopping_speed(j.stop_line_m, 0.3, 3.0),
+                    stopping_speed(j.stop_line_m, 1.0, 2.0).min(v0.max(3.0)),
                     "red light seen".into(),
                     &mut target,
                     &mut why,
                 );
+                stop_by(j.stop_line_m - 1.0);
             }
             if j.control == JunctionControl::Stop
                 && request.ego.standstill_s < 1.5
@@ -490,9 +571,10 @@ impl RulesReasoner {
                     &mut target,
                     &mut why,
                 );
+                stop_by(j.stop_line_m - 0.3);
             }
         }
-        (target.max(0.0), why)
+        (target.max(0.0), why, stop_at)
     }
 
     fn move_plan(
@@ -502,7 +584,7 @@ impl RulesReasoner {
         limit: usize,
         rationale: &str,
     ) -> MotionPlanReply {
-        let (target, why) = self.target_speed(request);
+        let (target, why, stop_at) = self.target_speed(request);
         let nav = &request.navigation;
         let near = request.hazards.hazards.iter().any(|h| h.near_path);
         let n = if near {
@@ -512,11 +594,28 @@ impl RulesReasoner {
         };
         let turn = crate::rco::action_mapping::route_behavior_of_brief(nav);
         let mut v = request.ego.speed_mps.max(0.0);
+        let mut travelled = 0.0;
         let mut steps = Vec::with_capacity(n);
         for _ in 0..n {
             let e = target - v;
-            let speed = if target < 0.3 && v < 1.0 {
+            // Within 2 m of where it must have stopped, the car stops (a creep at Table A.1's
+            // constant-speed throttle would carry it over); short of that, the deceleration the
+            // stop asks for picks the mildest control that gives it, once it is more than
+            // gentle.
+            let left = stop_at.map(|gap| gap - travelled);
+            let stop_now = left.is_some_and(|l| l <= 2.0) || (target < 0.3 && v < 1.0);
+            let needed = left.filter(|_| !stop_now).map(|l| v * v / (2.0 * l));
+            let speed = if stop_now {
                 SpeedControl::DecelerationToZero
+            } else if let Some(a) = needed.filter(|a| *a > 1.0 && v > 0.3) {
+                [
+                    SpeedControl::Deceleration,
+                    SpeedControl::QuickDeceleration,
+                    SpeedControl::DecelerationToZero,
+                ]
+                .into_iter()
+                .find(|c| -c.nominal_accel_mps2() >= a)
+                .unwrap_or(SpeedControl::DecelerationToZero)
             } else if e < -4.0 {
                 SpeedControl::QuickDeceleration
             } else if e < -0.8 {
@@ -528,7 +627,7 @@ impl RulesReasoner {
             } else {
                 SpeedControl::Acceleration
             };
-            let behavior = if target < 0.3 && v < 1.0 {
+            let behavior = if stop_now {
                 DrivingBehavior::Stop
             } else {
                 turn
@@ -537,7 +636,9 @@ impl RulesReasoner {
                 condition,
                 action: HighLevelAction { behavior, speed },
             });
-            v = (v + speed.nominal_accel_mps2() * request.step_s).max(0.0);
+            let dv = speed.nominal_accel_mps2() * request.step_s;
+            travelled += (v + 0.5 * dv).max(0.0) * request.step_s;
+            v = (v + dv).max(0.0);
         }
         MotionPlanReply {
             strategy: Strategy::Move,
@@ -546,5 +647,152 @@ impl RulesReasoner {
             move_trigger: None,
             rationale: format!("{rationale}; target {target:.1} m/s ({why})"),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::deficit::PixelBox;
+    use crate::rco::scene::{DetectionBrief, EgoBrief, JunctionBrief, Surroundings};
+    use crate::rco::short_term_motion_planner::ObservedConditions;
+    use crate::town::network::Turn;
+
+    fn light(x: f64, y: f64, state: LightState) -> DetectionBrief {
+        DetectionBrief {
+            camera: 1,
+            class: ObjectClass::TrafficLight,
+            bbox: PixelBox {
+                x0: 150,
+                y0: 40,
+                x1: 158,
+                y1: 70,
+            },
+            car_xy_m: [x, y],
+            distance_m: x.hypot(y),
+            light: Some(state),
+        }
+    }
+
+    /// Straight ahead on a signalised approach, the stop line `line_m` ahead, at `v` m/s.
+    fn request(line_m: f64, v: f64, lights: Vec<DetectionBrief>) -> MotionPlanRequest {
+        let ego = EgoBrief {
+            x_m: 0.0,
+            y_m: 0.0,
+            yaw_rad: 0.0,
+            speed_mps: v,
+            accel_x_mps2: 0.0,
+            yaw_rate_rps: 0.0,
+            standstill_s: 0.0,
+        };
+        MotionPlanRequest {
+            hazards: HazardInferenceReply {
+                hazards: vec![],
+                strategy: Strategy::Move,
+                rationale: "test".into(),
+            },
+            navigation: NavigationBrief {
+                speed_limit_mps: 13.9,
+                curve_speed_mps: 40.0,
+                target_point_car_m: [8.9, 0.0],
+                path_ahead_car_m: (0..=12).map(|i| [5.0 * f64::from(i), 0.0]).collect(),
+                next_junction: Some(JunctionBrief {
+                    stop_line_m: line_m,
+                    entry_m: line_m + 4.0,
+                    turn: Turn::Straight,
+                    control: JunctionControl::Signal,
+                    stopped_and_observed: false,
+                }),
+                progress_m: 100.0,
+                remaining_m: 300.0,
+            },
+            surroundings: Surroundings::new(Weather::Clear, Daylight::Noon, &[]),
+            frame: FrameView {
+                index: 1,
+                time_s: 0.1,
+                ego,
+                regions: vec![],
+                detections: lights,
+                free_distance_m: None,
+                calibrations: vec![],
+                images: vec![],
+            },
+            ego,
+            observed: ObservedConditions {
+                consistent_deficit: true,
+                hazard_ratio: 0.0,
+                immediate_hazard: false,
+            },
+            step_limit: 8,
+            step_s: 0.2,
+        }
+    }
+
+    #[test]
+    fn the_head_over_the_lane_beyond_the_line_governs() {
+        // The line 20 m ahead (22.5 m from the car's origin); the approach's head hangs over
+        // the lane 40 m ahead; a crossing road's head stands 11 m to the left; the oncoming
+        // approach's head is on the near side.
+        let r = request(
+            20.0,
+            10.0,
+            vec![
+                light(40.0, -1.0, LightState::Green),
+                light(30.0, 11.0, LightState::Red),
+                light(18.0, 3.0, LightState::Red),
+            ],
+        );
+        let j = r.navigation.next_junction.expect("a junction");
+        assert_eq!(
+            governing_light(&r.frame, &r.navigation, &j),
+            Some(LightState::Green)
+        );
+        let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+        assert!(
+            !plan.rationale.contains("red light"),
+            "a crossing road's red is not ours: {}",
+            plan.rationale
+        );
+        // Only side heads: none governs.
+        let r = request(20.0, 10.0, vec![light(30.0, 11.0, LightState::Red)]);
+        let j = r.navigation.next_junction.expect("a junction");
+        assert_eq!(governing_light(&r.frame, &r.navigation, &j), None);
+    }
+
+    #[test]
+    fn a_red_light_is_braked_for_as_hard_as_the_line_needs_and_never_sped_toward() {
+        // 10 m/s, the line 20 m ahead: 100 / (2 · 19) ≈ 2.6 m/s² needed: quick deceleration
+        // (3.5), not the 1.8 of a plain deceleration.
+        let r = request(20.0, 10.0, vec![light(40.0, -1.0, LightState::Red)]);
+        let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+        assert!(
+            plan.rationale.contains("red light seen"),
+            "{}",
+            plan.rationale
+        );
+        assert_eq!(
+            plan.steps[0].action.speed,
+            SpeedControl::QuickDeceleration,
+            "{plan:?}"
+        );
+        // Slow and far from the line: no speeding up toward the red.
+        let r = request(55.0, 5.0, vec![light(75.0, -1.0, LightState::Red)]);
+        let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+        assert!(
+            plan.steps.iter().all(|s| !matches!(
+                s.action.speed,
+                SpeedControl::Acceleration | SpeedControl::QuickAcceleration
+            )),
+            "{plan:?}"
+        );
+        // Green: the plan may go on at the limit.
+        let r = request(55.0, 5.0, vec![light(75.0, -1.0, LightState::Green)]);
+        let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+        assert!(
+            plan.steps
+                .iter()
+                .any(|s| matches!(s.action.speed, SpeedControl::QuickAcceleration)),
+            "{plan:?}"
+        );
     }
 }
