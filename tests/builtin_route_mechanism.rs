@@ -8,30 +8,21 @@
 //! ignored by default, run with `cargo test --release --test builtin_route_mechanism --
 //! --ignored`. `RCO_SEEDS=n` sets the number of seeds (default 3).
 
+mod support;
+
 use rco::agent::AgentKind;
-use rco::closed_loop::{RunConfig, RunResult, run};
-use rco::deficit::{DeficitClass, DeficitConfig};
-use rco::perception::PerceptionNoise;
-use rco::rco::RcoConfig;
+use rco::closed_loop::{RunResult, run};
+use rco::deficit::DeficitClass;
+use support::episodes::noisy;
 
 fn episode(deficit: DeficitClass, seed: u64, rco: bool) -> RunResult {
-    let config = RunConfig {
-        route: "downtown_05".into(),
-        agent: AgentKind::Aggressive,
-        deficit: DeficitConfig {
-            class: deficit,
-            seed,
-            ..Default::default()
-        },
+    let config = noisy(
+        "downtown_05".into(),
+        AgentKind::Aggressive,
+        deficit,
         seed,
-        noise: PerceptionNoise {
-            miss_probability: 0.03,
-            box_jitter_px: 1,
-            seed,
-        },
-        rco: rco.then(RcoConfig::default),
-        ..Default::default()
-    };
+        rco,
+    );
     run(&config, |_, _, _| {}).expect("episode runs")
 }
 

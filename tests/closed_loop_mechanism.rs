@@ -4,28 +4,15 @@
 //! likewise it stops at a red light it sees and runs it under a traffic-light deficit. The expert
 //! completes a short route. Each run renders three cameras at 10 Hz, so these take a while.
 
+mod support;
+
 use rco::agent::AgentKind;
-use rco::closed_loop::{RunConfig, RunResult, run};
-use rco::deficit::{DeficitClass, DeficitConfig};
-use rco::perception::PerceptionNoise;
+use rco::closed_loop::{RunResult, run};
+use rco::deficit::DeficitClass;
+use support::episodes::{fixture, noisy};
 
 fn episode(route: &str, agent: AgentKind, deficit: DeficitClass, seed: u64) -> RunResult {
-    let config = RunConfig {
-        route: concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/").to_owned() + route,
-        agent,
-        deficit: DeficitConfig {
-            class: deficit,
-            seed,
-            ..Default::default()
-        },
-        seed,
-        noise: PerceptionNoise {
-            miss_probability: 0.03,
-            box_jitter_px: 1,
-            seed,
-        },
-        ..Default::default()
-    };
+    let config = noisy(fixture(route), agent, deficit, seed, false);
     run(&config, |_, _, _| {}).expect("episode runs")
 }
 

@@ -16,9 +16,8 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use rco::closed_loop::{RunConfig, run};
-use rco::deficit::{DeficitClass, DeficitConfig};
-use rco::rco::RcoConfig;
 use rco::record::RecordConfig;
+use support::episodes::doc_short_with_rco;
 use support::rrd::stores;
 
 fn rerun_tool() -> Option<String> {
@@ -95,20 +94,13 @@ fn an_episode_streamed_to_a_live_server_arrives_whole() {
     std::thread::spawn(move || for _ in lines {});
 
     let config = RunConfig {
-        route: concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/doc_short.toml").into(),
-        deficit: DeficitConfig {
-            class: DeficitClass::Pedestrian,
-            ..Default::default()
-        },
-        rco: Some(RcoConfig::default()),
-        max_game_s: Some(6.0),
         record: RecordConfig {
             path: Some(file.clone()),
             connect: Some(format!("rerun+http://127.0.0.1:{port}/proxy")),
             flush_every_ticks: 20,
             ..Default::default()
         },
-        ..Default::default()
+        ..doc_short_with_rco(Some(6.0))
     };
     let r = run(&config, |_, _, _| {}).expect("episode runs");
     assert!((r.game_time_s - 6.0).abs() < 0.1);

@@ -202,9 +202,9 @@ fn a_stall_past_the_timeout_falls_back() {
     assert_eq!(r.stats().fallbacks, 1);
 }
 
-#[test]
-fn truncated_json_gets_one_repair() {
-    let server = FakeLlm::start(|n, rec| {
+/// A server whose first reply is cut off mid-JSON and whose others are the rules' answers.
+fn truncated_then_rules() -> FakeLlm {
+    FakeLlm::start(|n, rec| {
         if n == 0 {
             Answer::Content("{\"hazards\": [{\"object\": \"pedes".into())
         } else {
@@ -214,7 +214,12 @@ fn truncated_json_gets_one_repair() {
                 wrap_content(Shape::OpenAi, &rules_answer(&rec.body)),
             )
         }
-    });
+    })
+}
+
+#[test]
+fn truncated_json_gets_one_repair() {
+    let server = truncated_then_rules();
     let mut r = reasoner(&server, Preset::Vllm);
     let got = r.hazard_inference(&hi_request());
     assert!(got.is_ok(), "{got:?}");
@@ -235,17 +240,7 @@ fn truncated_json_gets_one_repair() {
 
 #[test]
 fn exchanges_keep_the_prompt_every_reply_and_image_references() {
-    let server = FakeLlm::start(|n, rec| {
-        if n == 0 {
-            Answer::Content("{\"hazards\": [{\"object\": \"pedes".into())
-        } else {
-            Answer::Raw(
-                200,
-                vec![],
-                wrap_content(Shape::OpenAi, &rules_answer(&rec.body)),
-            )
-        }
-    });
+    let server = truncated_then_rules();
     let mut r = reasoner(&server, Preset::Vllm);
     // Not kept until asked for.
     r.hazard_inference(&hi_request()).expect("an answer");

@@ -5,11 +5,12 @@
 //! spares the cautious agent its 40 s stuck-until-forced hold. Each episode renders three
 //! cameras at 10 Hz; `RCO_SEEDS=n` runs more seeds than the default two.
 
+mod support;
+
 use rco::agent::AgentKind;
-use rco::closed_loop::{RunConfig, RunResult, run};
-use rco::deficit::{DeficitClass, DeficitConfig};
-use rco::perception::PerceptionNoise;
-use rco::rco::RcoConfig;
+use rco::closed_loop::{RunResult, run};
+use rco::deficit::DeficitClass;
+use support::episodes::{fixture, noisy};
 
 fn episode(
     route: &str,
@@ -18,24 +19,11 @@ fn episode(
     seed: u64,
     rco: bool,
 ) -> RunResult {
-    let config = RunConfig {
-        route: concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/").to_owned() + route,
-        agent,
-        deficit: DeficitConfig {
-            class: deficit,
-            seed,
-            ..Default::default()
-        },
-        seed,
-        noise: PerceptionNoise {
-            miss_probability: 0.03,
-            box_jitter_px: 1,
-            seed,
-        },
-        rco: rco.then(RcoConfig::default),
-        ..Default::default()
-    };
-    run(&config, |_, _, _| {}).expect("episode runs")
+    run(
+        &noisy(fixture(route), agent, deficit, seed, rco),
+        |_, _, _| {},
+    )
+    .expect("episode runs")
 }
 
 fn seeds() -> Vec<u64> {

@@ -12,16 +12,10 @@ mod support;
 
 use std::collections::BTreeMap;
 
-use rco::agent::AgentKind;
 use rco::closed_loop::{RunConfig, run};
-use rco::deficit::{DeficitClass, DeficitConfig};
-use rco::rco::RcoConfig;
 use rco::record::{LayoutChoice, RecordConfig};
+use support::episodes::{doc_short_with_rco, fixture};
 use support::rrd::stores;
-
-fn fixture(name: &str) -> String {
-    concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/").to_owned() + name
-}
 
 /// Asserts that the views `which` picks of the built-in layout look at entities `recording`
 /// has.
@@ -62,18 +56,11 @@ fn an_episode_recording_reads_back_with_its_rows() {
     let dir = tempfile::tempdir().expect("tmp");
     let file = dir.path().join("episode.rrd");
     let config = RunConfig {
-        route: fixture("doc_short.toml"),
-        agent: AgentKind::Aggressive,
-        deficit: DeficitConfig {
-            class: DeficitClass::Pedestrian,
-            ..Default::default()
-        },
-        rco: Some(RcoConfig::default()),
         record: RecordConfig {
             path: Some(file.clone()),
             ..Default::default()
         },
-        ..Default::default()
+        ..doc_short_with_rco(None)
     };
     let r = run(&config, |_, _, _| {}).expect("episode runs");
     let counts = rows(&file);
@@ -180,19 +167,12 @@ fn clean_frames_and_the_viewer_layout_are_in_the_file() {
     let dir = tempfile::tempdir().expect("tmp");
     let file = dir.path().join("clean.rrd");
     let config = RunConfig {
-        route: fixture("doc_short.toml"),
-        deficit: DeficitConfig {
-            class: DeficitClass::Pedestrian,
-            ..Default::default()
-        },
-        rco: Some(RcoConfig::default()),
-        max_game_s: Some(1.5),
         record: RecordConfig {
             path: Some(file.clone()),
             clean_frames: true,
             ..Default::default()
         },
-        ..Default::default()
+        ..doc_short_with_rco(Some(1.5))
     };
     let r = run(&config, |_, _, _| {}).expect("episode runs");
     let s = stores(&file);

@@ -26,19 +26,15 @@ const GOLDEN_TRAFFIC_DIGEST: &str =
 /// Per class (or per object name): pixels and mean image column.
 type Seen<K> = Vec<(K, u64, f64)>;
 
-/// The front camera's classes, with pixel counts and mean column, from an ego pose; and the
-/// same per object name.
-fn front_view(
+/// A town with a `pool` of actors, the ego at (x, y, heading in degrees) and the `place`d
+/// actors parked (class, position, heading in radians), its state computed: ready to render.
+fn staged(
     town: &str,
+    pool: ActorPool,
     ego: [f64; 3],
     place: &[(ObjectClass, [f64; 2], f64)],
-) -> (Seen<ObjectClass>, Seen<String>) {
+) -> Simulation {
     let town = Arc::new(Town::load(town).expect("loads"));
-    let pool = ActorPool {
-        vehicles: 1,
-        pedestrians: 1,
-        bicycles: 1,
-    };
     let model = town
         .compile(&Atmosphere::default(), pool, 1)
         .load()
@@ -68,6 +64,22 @@ fn front_view(
     let state = sim.ego_state();
     traffic.step(&mut sim, &state);
     sim.data_mut().forward();
+    sim
+}
+
+/// The front camera's classes, with pixel counts and mean column, from an ego pose; and the
+/// same per object name.
+fn front_view(
+    town: &str,
+    ego: [f64; 3],
+    place: &[(ObjectClass, [f64; 2], f64)],
+) -> (Seen<ObjectClass>, Seen<String>) {
+    let pool = ActorPool {
+        vehicles: 1,
+        pedestrians: 1,
+        bicycles: 1,
+    };
+    let mut sim = staged(town, pool, ego, place);
     let mut renderer = CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL");
     let front = sim.ego().cameras[1];
     let frame = renderer
@@ -106,40 +118,22 @@ fn front_view(
 fn frustum_culling_changes_no_pixel() {
     // Downtown with parked cars and an actor of each class near the ego: every camera drops
     // the geoms it cannot see, and its colour, depth and segmentation stay the same.
-    let town = Arc::new(Town::load("downtown").expect("loads"));
     let pool = ActorPool {
         vehicles: 2,
         pedestrians: 2,
         bicycles: 1,
     };
-    let model = town
-        .compile(&Atmosphere::default(), pool, 1)
-        .load()
-        .expect("compiles");
-    let mut sim = Simulation::new(model, 0.9).expect("binds");
-    sim.place_ego(60.0, -1.75, 0.0);
-    let mut traffic = Traffic::spawn(
-        town.clone(),
-        &sim,
+    let mut sim = staged(
+        "downtown",
         pool,
-        Density::None,
-        1,
-        [60.0, -1.75],
-        ActorPool::default(),
-    )
-    .expect("spawns");
-    for (class, at, yaw) in [
-        (ObjectClass::Vehicle, [75.0, -1.75], 0.0),
-        (ObjectClass::Pedestrian, [70.0, 4.0], 1.57),
-        (ObjectClass::Bicycle, [66.0, -4.0], 0.0),
-        (ObjectClass::Vehicle, [40.0, -1.75], 0.0),
-    ] {
-        let actor = traffic.reserved(class, 1)[0];
-        traffic.activate(actor, Motion::Parked { at, yaw_rad: yaw });
-    }
-    let state = sim.ego_state();
-    traffic.step(&mut sim, &state);
-    sim.data_mut().forward();
+        [60.0, -1.75, 0.0],
+        &[
+            (ObjectClass::Vehicle, [75.0, -1.75], 0.0),
+            (ObjectClass::Pedestrian, [70.0, 4.0], 1.57),
+            (ObjectClass::Bicycle, [66.0, -4.0], 0.0),
+            (ObjectClass::Vehicle, [40.0, -1.75], 0.0),
+        ],
+    );
     let mut renderer = CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL");
     for cam in sim.ego().cameras {
         renderer.set_frustum_culling(true);

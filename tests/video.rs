@@ -4,24 +4,18 @@
 
 #![cfg(feature = "video")]
 
+mod support;
+
 use rco::closed_loop::{RunConfig, run};
-use rco::deficit::{DeficitClass, DeficitConfig};
-use rco::rco::RcoConfig;
+use support::episodes::doc_short_with_rco;
 
 #[test]
 fn an_episode_video_has_one_frame_per_perception_frame() {
     let dir = tempfile::tempdir().expect("tmp");
     let path = dir.path().join("episode.mp4");
     let config = RunConfig {
-        route: concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/doc_short.toml").into(),
-        deficit: DeficitConfig {
-            class: DeficitClass::Pedestrian,
-            ..Default::default()
-        },
-        rco: Some(RcoConfig::default()),
-        max_game_s: Some(3.0),
         video: Some(path.clone()),
-        ..Default::default()
+        ..doc_short_with_rco(Some(3.0))
     };
     let r = run(&config, |_, _, _| {}).expect("episode runs");
     let report = r.video.expect("a video report");

@@ -1,5 +1,6 @@
 //! Test support shared by integration tests.
 
+pub mod episodes;
 pub mod fake_llm;
 pub mod files;
 #[cfg(feature = "record")]
