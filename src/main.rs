@@ -187,6 +187,13 @@ enum Command {
         /// Traffic density (default: the route's).
         #[arg(long, value_enum)]
         density: Option<rco::traffic::Density>,
+        /// Perception noise: probability that a detection is missed in a frame (seeded by
+        /// --seed).
+        #[arg(long, default_value_t = 0.0)]
+        miss_probability: f64,
+        /// Perception noise: box jitter (px, uniform ±; seeded by --seed).
+        #[arg(long, default_value_t = 0)]
+        box_jitter_px: u32,
         /// Print one JSON object instead of a summary.
         #[arg(long)]
         json: bool,
@@ -370,6 +377,8 @@ fn main() -> anyhow::Result<()> {
             deficit_config,
             seed,
             density,
+            miss_probability,
+            box_jitter_px,
             json,
             results,
             out,
@@ -408,12 +417,21 @@ fn main() -> anyhow::Result<()> {
             if deficit_fill != rco::deficit::DeficitFill::Black {
                 d.fill = deficit_fill;
             }
+            anyhow::ensure!(
+                (0.0..=1.0).contains(&miss_probability),
+                "--miss-probability must be in 0..=1, not {miss_probability}"
+            );
             let config = rco::closed_loop::RunConfig {
                 route,
                 agent,
                 deficit: d,
                 seed,
                 density,
+                noise: rco::perception::PerceptionNoise {
+                    miss_probability,
+                    box_jitter_px,
+                    seed,
+                },
                 render: render.config(),
                 wall_limit_s,
                 out_dir: out,

@@ -41,6 +41,10 @@ pub const IN_PATH_M: f64 = 2.0;
 pub const NEAR_PATH_M: f64 = 4.5;
 /// Deceleration the planner plans with (m/s²).
 const PLAN_DECEL_MPS2: f64 = 3.0;
+/// How far past the planner's stop line (m) a car at rest still counts as waiting at it.
+const STANDING_PAST_LINE_M: f64 = 1.5;
+/// Below this speed (m/s) a car over the line has not committed to the junction.
+const STANDING_MPS: f64 = 1.0;
 
 /// The rule-based commonsense reasoner.
 #[derive(Debug, Clone, Default)]
@@ -540,16 +544,28 @@ impl RulesReasoner {
         }
         if let Some(j) = nav
             .next_junction
-            .filter(|j| j.stop_line_m > -1.0 && j.stop_line_m < 70.0)
+            .filter(|j| j.stop_line_m > -STANDING_PAST_LINE_M && j.stop_line_m < 70.0)
         {
             // Red, or yellow early enough to stop for, on the head that governs the approach.
-            let red = match governing_light(frame, nav, &j) {
-                // Past the line, the junction is cleared, not stopped in.
-                _ if j.stop_line_m <= 0.0 => false,
+            let head = governing_light(frame, nav, &j);
+            // Past the line at speed, the junction is cleared, not stopped in; a car that
+            // came to rest a little over the planner's line (it keeps a margin to the
+            // bumper) is still waiting at it.
+            let committed = j.stop_line_m <= 0.0
+                && (j.stop_line_m <= -STANDING_PAST_LINE_M || v0 > STANDING_MPS);
+            let red = match head {
+                _ if committed => false,
                 Some(LightState::Red) => true,
                 Some(LightState::Yellow) => j.stop_line_m > v0 * v0 / (2.0 * 3.5),
                 _ => false,
             };
+            if j.control == JunctionControl::Signal && !red {
+                why = format!(
+                    "{why}; light {:.1} m ahead: {}",
+                    j.stop_line_m,
+                    head.map_or("not seen".to_owned(), |l| format!("{l:?}").to_lowercase())
+                );
+            }
             if j.control == JunctionControl::Signal && red {
                 // Never speed up toward a red light; stop at the line, planned gently enough
                 // that the controls' lag still ends before it.
@@ -757,6 +773,34 @@ mod tests {
         let r = request(20.0, 10.0, vec![light(30.0, 11.0, LightState::Red)]);
         let j = r.navigation.next_junction.expect("a junction");
         assert_eq!(governing_light(&r.frame, &r.navigation, &j), None);
+    }
+
+    #[test]
+    fn a_car_at_rest_just_over_the_line_still_waits_for_the_green() {
+        // Braking lag left the car at rest 0.2 m past the planner's line (still short of the
+        // real one): the red holds.
+        let mut r = request(-0.2, 0.0, vec![light(20.0, -1.0, LightState::Red)]);
+        r.ego.standstill_s = 1.6;
+        let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+        assert!(
+            plan.rationale.contains("red light seen"),
+            "{}",
+            plan.rationale
+        );
+        assert!(
+            plan.steps
+                .iter()
+                .all(|s| s.action.speed == SpeedControl::DecelerationToZero),
+            "{plan:?}"
+        );
+        // At speed over the line, the junction is cleared rather than stopped in.
+        let r = request(-0.5, 8.0, vec![light(20.0, -1.0, LightState::Red)]);
+        let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+        assert!(
+            !plan.rationale.contains("red light seen"),
+            "{}",
+            plan.rationale
+        );
     }
 
     #[test]
