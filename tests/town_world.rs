@@ -163,6 +163,42 @@ fn frustum_culling_changes_no_pixel() {
     }
 }
 
+#[test]
+fn actors_waiting_under_the_ground_are_culled_and_change_no_pixel() {
+    // Looking back along the road toward the origin, under which the inactive actors wait
+    // (50 m down, 80–100 m ahead: inside the front camera's frustum, behind the ground).
+    let pool = ActorPool {
+        vehicles: 4,
+        pedestrians: 6,
+        bicycles: 2,
+    };
+    let mut sim = staged(
+        "downtown",
+        pool,
+        [95.0, -1.75, 180.0],
+        &[(ObjectClass::Pedestrian, [80.0, 4.0], 1.57)],
+    );
+    let mut renderer = CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL");
+    let cam = sim.ego().cameras[1];
+    renderer.set_frustum_culling(true);
+    let culled = renderer
+        .render(sim.data_mut(), cam, Passes::ALL)
+        .expect("renders");
+    let under = renderer.culled().under_ground;
+    renderer.set_frustum_culling(false);
+    let full = renderer
+        .render(sim.data_mut(), cam, Passes::ALL)
+        .expect("renders");
+    // 4 cars × 2 boxes, 5 waiting pedestrians × 3, 2 bicycles × 5 are all under the ground.
+    assert!(under >= 20, "only {under} geoms culled under the ground");
+    assert!(culled.rgb == full.rgb, "colour differs");
+    assert!(culled.depth_m == full.depth_m, "depth differs");
+    assert!(
+        culled.segmentation == full.segmentation,
+        "segmentation differs"
+    );
+}
+
 fn find(view: &[(ObjectClass, u64, f64)], class: ObjectClass) -> (u64, f64) {
     view.iter()
         .find(|(c, _, _)| *c == class)

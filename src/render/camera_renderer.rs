@@ -10,7 +10,7 @@ use mujoco_rs::wrappers::mj_model::traits::ModelType;
 
 use super::RenderError;
 use super::egl_context::HeadlessGl;
-use super::frustum::cull_scene;
+use super::frustum::{Culled, cull_scene};
 use super::objects::ObjectTable;
 use super::preset::RenderConfig;
 
@@ -73,7 +73,7 @@ pub struct CameraRenderer {
     /// Drop geoms outside the camera's frustum before drawing.
     frustum_culling: bool,
     /// Geoms the last render culled.
-    culled_geoms: usize,
+    culled: Culled,
 }
 
 impl std::fmt::Debug for CameraRenderer {
@@ -148,7 +148,7 @@ impl CameraRenderer {
             raw_rgb: vec![0; pixels * 3],
             raw_depth: vec![0.0; pixels],
             frustum_culling: config.preset.culls_to_frustum(),
-            culled_geoms: 0,
+            culled: Culled::default(),
         })
     }
 
@@ -164,9 +164,15 @@ impl CameraRenderer {
         self.frustum_culling = on && self.config.preset.culls_to_frustum();
     }
 
-    /// How many geoms the last render dropped as outside the camera's view.
+    /// How many geoms the last render dropped as outside the camera's view or under the
+    /// ground.
     pub fn culled_geoms(&self) -> usize {
-        self.culled_geoms
+        self.culled.total()
+    }
+
+    /// What the last render culled: outside the view, and under the ground.
+    pub fn culled(&self) -> Culled {
+        self.culled
     }
 
     /// The objects segmentation indices refer to.
@@ -208,9 +214,9 @@ impl CameraRenderer {
         if self.frustum_culling {
             let aspect = self.config.width as f32 / self.config.height as f32;
             // SAFETY: the scene was just updated; only its geom list is filtered.
-            self.culled_geoms = unsafe { cull_scene(self.scene.ffi_mut(), aspect) };
+            self.culled = unsafe { cull_scene(self.scene.ffi_mut(), aspect) };
         } else {
-            self.culled_geoms = 0;
+            self.culled = Culled::default();
         }
         let (w, h) = (self.config.width as usize, self.config.height as usize);
         let viewport = MjrRectangle::new(0, 0, w as i32, h as i32);

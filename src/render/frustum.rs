@@ -6,6 +6,10 @@
 //! camera's view frustum are dropped from the scene. A geom outside the frustum cannot
 //! cover a pixel, so the images are unchanged, as long as nothing is drawn from elsewhere:
 //! shadows and reflections are, so culling is only used without them (the fast preset).
+//!
+//! Geoms wholly under an opaque, level ground plane (the towns' inactive actors wait 50 m
+//! underground) are dropped too when the camera is above it: every line of sight to them
+//! passes through the plane first, as long as camera and geom are both over its extent.
 
 use mujoco_rs::mujoco_c::{mjvGLCamera, mjvGeom, mjvScene};
 use mujoco_rs::prelude::MjtGeom;
@@ -80,27 +84,33 @@ impl Frustum {
     }
 }
 
-/// Drops from `scene` the geoms wholly outside the frustum of its first camera, keeping the
-/// order of the others, and renumbers their segmentation ids (`segid`, which MuJoCo sets to
+/// Drops from `scene` the geoms wholly outside the frustum of its first camera or wholly
+/// under its ground plane (camera above it), keeping the order of the others, and renumbers their segmentation ids (`segid`, which MuJoCo sets to
 /// the geom's index in the scene and the segmentation pass encodes) to their new index;
-/// returns how many were dropped. Geoms without a bounding radius (planes, and decorations
+/// returns how many were dropped, and why. Geoms without a bounding radius (planes, and decorations
 /// MuJoCo adds) are always kept.
 ///
 /// # Safety
 /// `scene` must be a scene MuJoCo has updated: `geoms` points at `ngeom` valid geoms.
-pub unsafe fn cull_scene(scene: &mut mjvScene, aspect: f32) -> usize {
+pub unsafe fn cull_scene(scene: &mut mjvScene, aspect: f32) -> Culled {
     let Some(frustum) = Frustum::of_camera(&scene.camera[0], aspect) else {
-        return 0;
+        return Culled::default();
     };
     let count = scene.ngeom.max(0) as usize;
     if count == 0 || scene.geoms.is_null() {
-        return 0;
+        return Culled::default();
     }
     // SAFETY: the caller guarantees `geoms` holds `ngeom` initialised geoms.
     let geoms: &mut [mjvGeom] = unsafe { std::slice::from_raw_parts_mut(scene.geoms, count) };
+    let ground = Ground::of_scene(geoms).filter(|g| g.is_seen_from(frustum.eye));
     let mut kept = 0;
+    let mut culled = Culled::default();
     for i in 0..count {
-        if !is_culled(&geoms[i], &frustum) {
+        if ground.is_some_and(|g| g.hides(&geoms[i])) {
+            culled.under_ground += 1;
+        } else if is_culled(&geoms[i], &frustum) {
+            culled.outside_view += 1;
+        } else {
             geoms.swap(kept, i);
             if geoms[kept].segid >= 0 {
                 geoms[kept].segid = kept as i32;
@@ -109,7 +119,80 @@ pub unsafe fn cull_scene(scene: &mut mjvScene, aspect: f32) -> usize {
         }
     }
     scene.ngeom = kept as i32;
-    count - kept
+    culled
+}
+
+/// What [`cull_scene`] dropped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Culled {
+    /// Geoms wholly outside the view frustum.
+    pub outside_view: usize,
+    /// Geoms wholly under the ground plane.
+    pub under_ground: usize,
+}
+
+impl Culled {
+    /// Both together.
+    pub fn total(self) -> usize {
+        self.outside_view + self.under_ground
+    }
+}
+
+/// An opaque, level ground plane: its height and its extent in x and y.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ground {
+    z: f32,
+    min: [f32; 2],
+    max: [f32; 2],
+}
+
+impl Ground {
+    /// The largest opaque plane of the scene lying level and unturned (its axes the world's),
+    /// if any.
+    fn of_scene(geoms: &[mjvGeom]) -> Option<Self> {
+        let unturned = |m: &[f32; 9]| m[0] > 0.999_999 && m[4] > 0.999_999 && m[8] > 0.999_999;
+        geoms
+            .iter()
+            .filter(|g| {
+                g.type_ == MjtGeom::mjGEOM_PLANE as i32
+                    && g.rgba[3] >= 1.0
+                    && g.transparent == 0
+                    && unturned(&g.mat)
+                    && g.size[0] > 0.0
+                    && g.size[1] > 0.0
+            })
+            .map(|g| Self {
+                z: g.pos[2],
+                min: [g.pos[0] - g.size[0], g.pos[1] - g.size[1]],
+                max: [g.pos[0] + g.size[0], g.pos[1] + g.size[1]],
+            })
+            .max_by(|a, b| {
+                let area = |g: &Self| (g.max[0] - g.min[0]) * (g.max[1] - g.min[1]);
+                area(a).total_cmp(&area(b))
+            })
+    }
+
+    /// Whether a point is above the plane and over it.
+    fn is_seen_from(&self, eye: [f32; 3]) -> bool {
+        eye[2] > self.z && self.covers(eye, 0.0)
+    }
+
+    fn covers(&self, p: [f32; 3], radius: f32) -> bool {
+        p[0] - radius > self.min[0]
+            && p[0] + radius < self.max[0]
+            && p[1] - radius > self.min[1]
+            && p[1] + radius < self.max[1]
+    }
+
+    /// Whether a geom's bounding sphere lies wholly under the plane and over its extent.
+    fn hides(&self, geom: &mjvGeom) -> bool {
+        let radius = geom.modelrbound;
+        geom.type_ != MjtGeom::mjGEOM_PLANE as i32
+            && radius > 0.0
+            && radius.is_finite()
+            && geom.pos[2] + radius < self.z
+            && self.covers(geom.pos, radius)
+    }
 }
 
 fn is_culled(geom: &mjvGeom, frustum: &Frustum) -> bool {
@@ -191,6 +274,49 @@ mod tests {
         let wide = Frustum::of_camera(&camera(), 2.0).expect("perspective camera");
         assert!(!wide.excludes_sphere([10.0, -12.0, 0.0], 0.1));
         assert!(wide.excludes_sphere([10.0, 0.0, 12.0], 1.0));
+    }
+
+    fn geom(type_: MjtGeom, pos: [f32; 3], size: [f32; 3], rbound: f32) -> mjvGeom {
+        // SAFETY: mjvGeom is a plain C struct; all zeros is a valid value.
+        let mut g: mjvGeom = unsafe { std::mem::zeroed() };
+        g.type_ = type_ as i32;
+        g.pos = pos;
+        g.size = size;
+        g.modelrbound = rbound;
+        g.mat = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        g.rgba = [0.5, 0.5, 0.5, 1.0];
+        g
+    }
+
+    #[test]
+    fn only_what_is_wholly_under_an_opaque_level_ground_is_hidden_by_it() {
+        let plane = geom(
+            MjtGeom::mjGEOM_PLANE,
+            [0.0, 0.0, 0.0],
+            [100.0, 100.0, 1.0],
+            0.0,
+        );
+        let ground = Ground::of_scene(std::slice::from_ref(&plane)).expect("a ground");
+        assert!(ground.is_seen_from([0.0, 0.0, 1.5]));
+        assert!(!ground.is_seen_from([0.0, 0.0, -1.5]));
+        assert!(
+            !ground.is_seen_from([150.0, 0.0, 1.5]),
+            "not over the plane"
+        );
+        let buried = geom(MjtGeom::mjGEOM_BOX, [10.0, 0.0, -50.0], [1.0; 3], 1.8);
+        assert!(ground.hides(&buried));
+        // Poking through, or beyond the edge: not hidden.
+        let poking = geom(MjtGeom::mjGEOM_BOX, [10.0, 0.0, -1.0], [1.0; 3], 1.8);
+        assert!(!ground.hides(&poking));
+        let past_edge = geom(MjtGeom::mjGEOM_BOX, [99.5, 0.0, -50.0], [1.0; 3], 1.8);
+        assert!(!ground.hides(&past_edge));
+        // A see-through or tilted plane hides nothing.
+        let mut glass = plane.clone();
+        glass.rgba[3] = 0.5;
+        assert!(Ground::of_scene(&[glass]).is_none());
+        let mut tilted = plane;
+        tilted.mat = [1.0, 0.0, 0.0, 0.0, 0.9, -0.436, 0.0, 0.436, 0.9];
+        assert!(Ground::of_scene(&[tilted]).is_none());
     }
 
     #[test]

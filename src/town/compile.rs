@@ -207,7 +207,7 @@ pub fn compile(
     };
     let _ = writeln!(
         xml,
-        r#"    <geom name="ground" type="plane" size="3000 3000 1" pos="{:.1} {:.1} -0.03" material="{ground_mat}" contype="0" conaffinity="0"/>"#,
+        r#"    <geom name="ground" type="plane" size="3000 3000 100" pos="{:.1} {:.1} -0.03" material="{ground_mat}" contype="0" conaffinity="0"/>"#,
         centre[0], centre[1]
     );
 
@@ -479,6 +479,16 @@ pub fn compile(
     // Traffic lights: a pole at the far-right corner of each approach, an arm over the lanes,
     // a head of three lamps facing the approaching traffic. Heads are 2.1 m tall with 0.62 m
     // lamps, oversized so that the default 320×240 cameras resolve the lamps from the stop line.
+    // Lamps and poles are drawn as meshes with MuJoCo's 28-slice outline but only the stacks
+    // and cap rings their look needs (a lamp is seen face on, a pole from the side): MuJoCo's
+    // own cylinders were a quarter of a town frame's drawing; the pole still collides as a
+    // cylinder, kept out of the cameras in geom group 3.
+    if !net.signals.is_empty() {
+        assets.push_str(&TriMesh::cylinder(0.31, 0.02, 28, 1, 4).to_mjcf_asset("signal_lamp"));
+        assets.push('\n');
+        assets.push_str(&TriMesh::cylinder(0.12, 3.0, 28, 4, 1).to_mjcf_asset("signal_pole"));
+        assets.push('\n');
+    }
     for (si, plan) in net.signals.iter().enumerate() {
         let n = &net.nodes[plan.node];
         for (ai, (ri, inbound)) in plan.approaches.iter().enumerate() {
@@ -507,12 +517,13 @@ pub fn compile(
             let _ = writeln!(
                 xml,
                 r#"    <body name="traffic_light_{si}_{ai}" pos="{:.2} {:.2} 0" euler="0 0 {yaw:.4}">
-      <geom name="traffic_light_{si}_{ai}_pole" type="cylinder" pos="0 0 3.0" size="0.12 3.0" material="metal_grey"/>
+      <geom name="traffic_light_{si}_{ai}_pole" type="cylinder" pos="0 0 3.0" size="0.12 3.0" material="metal_grey" group="3"/>
+      <geom name="traffic_light_{si}_{ai}_pole_look" type="mesh" mesh="signal_pole" pos="0 0 3.0" material="metal_grey" contype="0" conaffinity="0"/>
       <geom name="traffic_light_{si}_{ai}_arm" type="box" pos="0 {:.2} 5.95" size="0.06 {:.2} 0.06" material="metal_grey" contype="0" conaffinity="0"/>
       <geom name="traffic_light_{si}_{ai}_housing" type="box" pos="0 {:.2} 5.0" size="0.22 0.38 1.05" material="housing_black" contype="0" conaffinity="0"/>
-      <geom name="{red}" type="cylinder" pos="0.23 {:.2} 5.65" size="0.31 0.02" euler="0 1.5708 0" material="{red}" contype="0" conaffinity="0"/>
-      <geom name="{yel}" type="cylinder" pos="0.23 {:.2} 5.0" size="0.31 0.02" euler="0 1.5708 0" material="{yel}" contype="0" conaffinity="0"/>
-      <geom name="{grn}" type="cylinder" pos="0.23 {:.2} 4.35" size="0.31 0.02" euler="0 1.5708 0" material="{grn}" contype="0" conaffinity="0"/>
+      <geom name="{red}" type="mesh" mesh="signal_lamp" pos="0.23 {:.2} 5.65" euler="0 1.5708 0" material="{red}" contype="0" conaffinity="0"/>
+      <geom name="{yel}" type="mesh" mesh="signal_lamp" pos="0.23 {:.2} 5.0" euler="0 1.5708 0" material="{yel}" contype="0" conaffinity="0"/>
+      <geom name="{grn}" type="mesh" mesh="signal_lamp" pos="0.23 {:.2} 4.35" euler="0 1.5708 0" material="{grn}" contype="0" conaffinity="0"/>
     </body>"#,
                 pole[0],
                 pole[1],

@@ -1,6 +1,9 @@
 //! Triangle meshes for flat world features (road surfaces, lane markings): many thin slabs in
 //! one MJCF `<mesh>` asset, so a road of hundreds of segments is one geom. Geom count is what
-//! MuJoCo's per-step kinematics and the renderer's draw calls scale with.
+//! MuJoCo's per-step kinematics and the renderer's draw calls scale with. Also cylinders
+//! tessellated only as finely as their look needs (signal poles and lamps), with their own
+//! normals: MuJoCo's built-in cylinder has 16 stacks and 16 cap rings, most of a town frame's
+//! vertex work on a software rasteriser.
 
 use std::fmt::Write as _;
 
@@ -9,6 +12,8 @@ use std::fmt::Write as _;
 pub struct TriMesh {
     vertices: Vec<[f64; 3]>,
     faces: Vec<[u32; 3]>,
+    /// One normal per vertex, or none (MuJoCo then computes them).
+    normals: Vec<[f64; 3]>,
 }
 
 impl TriMesh {
@@ -28,6 +33,7 @@ impl TriMesh {
     }
 
     /// A closed slab over the quadrilateral `corners` (counter-clockwise seen from above),
+    /// without normals (not to be added to a [`TriMesh::cylinder`]),
     /// from `bottom_z` to `top_z`.
     pub fn add_slab(&mut self, corners: [[f64; 2]; 4], bottom_z: f64, top_z: f64) {
         let base = self.vertices.len() as u32;
@@ -104,6 +110,74 @@ impl TriMesh {
         );
     }
 
+    /// A closed cylinder about the z axis, centred on the origin: `slices` around (vertex 0 on
+    /// +x, as MuJoCo's own cylinder, so the outline is the same at the same slice count),
+    /// `stacks` along the side and `rings` across each cap. The side has radial normals (it
+    /// shades round), the caps axial ones (flat). Per-vertex lighting from spot lights is as
+    /// smooth as the stacks and rings are fine.
+    pub fn cylinder(radius: f64, half_height: f64, slices: u32, stacks: u32, rings: u32) -> Self {
+        let (slices, stacks, rings) = (slices.max(3), stacks.max(1), rings.max(1));
+        let mut m = Self::new();
+        let angle = |k: u32| f64::from(k % slices) / f64::from(slices) * std::f64::consts::TAU;
+        // Side: a column of stacks + 1 vertices per slice.
+        let column = stacks + 1;
+        for k in 0..slices {
+            let (c, s) = (angle(k).cos(), angle(k).sin());
+            for r in 0..column {
+                let z = half_height * (2.0 * f64::from(r) / f64::from(stacks) - 1.0);
+                m.vertices.push([radius * c, radius * s, z]);
+                m.normals.push([c, s, 0.0]);
+            }
+        }
+        for k in 0..slices {
+            let j = (k + 1) % slices;
+            for r in 0..stacks {
+                let (b0, t0) = (k * column + r, k * column + r + 1);
+                let (b1, t1) = (j * column + r, j * column + r + 1);
+                m.faces.extend([[b0, b1, t1], [b0, t1, t0]]);
+            }
+        }
+        // Caps: a centre and `rings` rings of `slices` vertices, wound to face outward.
+        for up in [false, true] {
+            let (z, nz) = if up {
+                (half_height, 1.0)
+            } else {
+                (-half_height, -1.0)
+            };
+            let centre = m.vertices.len() as u32;
+            m.vertices.push([0.0, 0.0, z]);
+            m.normals.push([0.0, 0.0, nz]);
+            for q in 1..=rings {
+                let rr = radius * f64::from(q) / f64::from(rings);
+                for k in 0..slices {
+                    m.vertices
+                        .push([rr * angle(k).cos(), rr * angle(k).sin(), z]);
+                    m.normals.push([0.0, 0.0, nz]);
+                }
+            }
+            let at = |q: u32, k: u32| {
+                if q == 0 {
+                    centre
+                } else {
+                    centre + 1 + (q - 1) * slices + k % slices
+                }
+            };
+            let mut triangle = |a: u32, b: u32, c: u32| {
+                m.faces.push(if up { [a, b, c] } else { [a, c, b] });
+            };
+            for k in 0..slices {
+                triangle(centre, at(1, k), at(1, k + 1));
+            }
+            for q in 1..rings {
+                for k in 0..slices {
+                    triangle(at(q, k), at(q + 1, k), at(q + 1, k + 1));
+                    triangle(at(q, k), at(q + 1, k + 1), at(q, k + 1));
+                }
+            }
+        }
+        m
+    }
+
     /// The `<mesh>` asset element. `inertia="shell"` keeps MuJoCo's compiler content with
     /// thin, possibly overlapping slabs; these meshes are visual (world body, no collisions).
     pub fn to_mjcf_asset(&self, name: &str) -> String {
@@ -115,8 +189,17 @@ impl TriMesh {
         for t in &self.faces {
             let _ = write!(f, "{} {} {} ", t[0], t[1], t[2]);
         }
+        let mut n = String::new();
+        if self.normals.len() == self.vertices.len() {
+            n.push_str(r#" normal=""#);
+            for p in &self.normals {
+                let _ = write!(n, "{:.5} {:.5} {:.5} ", p[0], p[1], p[2]);
+            }
+            n.truncate(n.trim_end().len());
+            n.push('"');
+        }
         format!(
-            r#"    <mesh name="{name}" inertia="shell" vertex="{}" face="{}"/>"#,
+            r#"    <mesh name="{name}" inertia="shell" vertex="{}"{n} face="{}"/>"#,
             v.trim_end(),
             f.trim_end()
         )
@@ -144,5 +227,31 @@ mod tests {
             })
             .sum();
         assert!((volume - 2.0 * 1.0 * 0.1).abs() < 1e-12, "{volume}");
+    }
+
+    #[test]
+    fn a_cylinder_is_closed_outward_and_shaded_round_on_the_side() {
+        let m = TriMesh::cylinder(0.5, 1.0, 28, 4, 2);
+        assert_eq!(m.normals.len(), m.vertices.len());
+        // Side 28 × 4 × 2, caps 2 × (28 + 28 × 2).
+        assert_eq!(m.triangle_count(), 28 * 4 * 2 + 2 * (28 + 28 * 2));
+        let volume: f64 = m
+            .faces
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| m.vertices[i as usize]);
+                (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                    + a[2] * (b[0] * c[1] - b[1] * c[0]))
+                    / 6.0
+            })
+            .sum();
+        // A 28-gon of circumradius 0.5, 2 m tall.
+        let area = 0.5 * 28.0 * 0.25 * (std::f64::consts::TAU / 28.0).sin();
+        assert!((volume - area * 2.0).abs() < 1e-9, "{volume}");
+        // The first vertex is on +x, as MuJoCo's cylinder starts; side normals are radial.
+        assert_eq!(m.vertices[0], [0.5, 0.0, -1.0]);
+        assert_eq!(m.normals[0], [1.0, 0.0, 0.0]);
+        let asset = m.to_mjcf_asset("c");
+        assert!(asset.contains(r#" normal=""#), "{asset}");
     }
 }
