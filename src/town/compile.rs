@@ -588,6 +588,11 @@ pub fn compile(
         car_geoms(&mut xml, &format!("vehicle_{i}"), colour, ACTOR_COLLISION);
         xml.push_str("    </body>\n");
     }
+    // Bicycle wheels are discs like the signal lamps.
+    if pool.bicycles > 0 {
+        assets.push_str(&TriMesh::cylinder(0.34, 0.02, 28, 1, 4).to_mjcf_asset("bicycle_wheel"));
+        assets.push('\n');
+    }
     for i in 0..pool.pedestrians {
         let clothes = ["clothes_a", "clothes_b", "clothes_c"][rng.random_range(0..3)];
         let _ = writeln!(
@@ -605,8 +610,8 @@ pub fn compile(
             xml,
             r#"    <body name="bicycle_{i}" mocap="true" pos="{} 20 {HIDDEN_Z_M}">
       <geom name="bicycle_{i}_frame" type="box" pos="0 0 0.6" size="0.75 0.06 0.25" material="bike_frame" contype="2" conaffinity="0"/>
-      <geom name="bicycle_{i}_wheel_f" type="cylinder" pos="0.55 0 0.34" size="0.34 0.02" euler="1.5708 0 0" material="housing_black" contype="0" conaffinity="0"/>
-      <geom name="bicycle_{i}_wheel_r" type="cylinder" pos="-0.55 0 0.34" size="0.34 0.02" euler="1.5708 0 0" material="housing_black" contype="0" conaffinity="0"/>
+      <geom name="bicycle_{i}_wheel_f" type="mesh" mesh="bicycle_wheel" pos="0.55 0 0.34" euler="1.5708 0 0" material="housing_black" contype="0" conaffinity="0"/>
+      <geom name="bicycle_{i}_wheel_r" type="mesh" mesh="bicycle_wheel" pos="-0.55 0 0.34" euler="1.5708 0 0" material="housing_black" contype="0" conaffinity="0"/>
       <geom name="bicycle_{i}_rider" type="capsule" fromto="-0.1 0 0.95 0.1 0 1.55" size="0.18" material="clothes_b" contype="2" conaffinity="0"/>
       <geom name="bicycle_{i}_head" type="sphere" pos="0.15 0 1.75" size="0.11" material="skin" contype="2" conaffinity="0"/>
     </body>"#,

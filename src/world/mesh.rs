@@ -1,9 +1,10 @@
 //! Triangle meshes for flat world features (road surfaces, lane markings): many thin slabs in
 //! one MJCF `<mesh>` asset, so a road of hundreds of segments is one geom. Geom count is what
-//! MuJoCo's per-step kinematics and the renderer's draw calls scale with. Also cylinders
-//! tessellated only as finely as their look needs (signal poles and lamps), with their own
-//! normals: MuJoCo's built-in cylinder has 16 stacks and 16 cap rings, most of a town frame's
-//! vertex work on a software rasteriser.
+//! MuJoCo's per-step kinematics and the renderer's draw calls scale with. Also cylinders with
+//! MuJoCo's outline but tessellated along their length and across their caps only as finely
+//! as their look needs (signal poles and lamps, bicycle wheels), with their own normals:
+//! MuJoCo's built-in cylinder has 16 stacks and 16 cap rings, and these were a quarter of a
+//! town frame's vertex work on a software rasteriser.
 
 use std::fmt::Write as _;
 

@@ -70,7 +70,7 @@ pub fn build(road_mu: f64) -> TestTrack {
   </asset>
   <worldbody>
     <light name="sun" directional="true" pos="0 0 100" dir="-0.35 -0.25 -1" diffuse="0.75 0.75 0.72" specular="0.2 0.2 0.2" castshadow="true"/>
-    <geom name="ground" type="plane" size="600 600 1" pos="{cx} {cy} -0.02" material="grass" contype="0" conaffinity="0"/>
+    <geom name="ground" type="plane" size="600 600 50" pos="{cx} {cy} -0.02" material="grass" contype="0" conaffinity="0"/>
 "#,
         cx = STRAIGHT_M / 2.0,
         cy = BEND_RADIUS_M,
