@@ -2,7 +2,10 @@
 //! the image is cut into 4×4 blocks; a block is *blank* when at least 12 of its pixels are pure
 //! black (rendered surfaces always carry some ambient light) and *noisy* when at least 9 of its
 //! pixels differ sharply from both their right and lower neighbours in every sense (rendered
-//! edges are sharp in one direction, painted noise in all); 8-connected blocks of a kind form a
+//! edges are sharp in one direction, painted noise in all) and its pixels take many colours
+//! (painted noise is random in each channel; a rendered pattern that aliases into a pixel
+//! checkerboard, like a lane marking seen at a grazing angle, alternates between two or three
+//! surface colours); 8-connected blocks of a kind form a
 //! region, boxes refined to the pixel for blank regions. Regions smaller than `min_blocks`
 //! blocks are dropped.
 //!
@@ -21,6 +24,8 @@ pub struct RegionDetector {
     pub min_blocks: usize,
     /// Per-pixel sum of absolute channel differences that counts as a noise edge.
     pub noise_edge: u32,
+    /// Fewest distinct colours (at 3 bits per channel) among a noisy block's 16 pixels.
+    pub noise_colours: usize,
 }
 
 impl Default for RegionDetector {
@@ -28,6 +33,7 @@ impl Default for RegionDetector {
         Self {
             min_blocks: 2,
             noise_edge: 150,
+            noise_colours: 8,
         }
     }
 }
@@ -63,12 +69,21 @@ impl RegionDetector {
         for by in 0..bh {
             for bx in 0..bw {
                 let (mut black, mut rough, mut seen) = (0, 0, 0);
+                let mut colours = [0u16; BLOCK * BLOCK];
+                let mut distinct = 0;
                 // Stop as soon as neither kind can reach its count (most blocks are clean).
                 'block: for y in by * BLOCK..(by + 1) * BLOCK {
                     for x in bx * BLOCK..(bx + 1) * BLOCK {
                         let p = px(x, y);
                         if p == [0, 0, 0] {
                             black += 1;
+                        }
+                        let coarse = (u16::from(p[0] >> 5) << 6)
+                            | (u16::from(p[1] >> 5) << 3)
+                            | u16::from(p[2] >> 5);
+                        if !colours[..distinct].contains(&coarse) {
+                            colours[distinct] = coarse;
+                            distinct += 1;
                         }
                         if x + 1 < w
                             && y + 1 < h
@@ -86,7 +101,7 @@ impl RegionDetector {
                 }
                 kinds[by * bw + bx] = if black >= 12 {
                     Kind::Blank
-                } else if rough >= 9 {
+                } else if rough >= 9 && distinct >= self.noise_colours {
                     Kind::Noisy
                 } else {
                     Kind::Clean
@@ -267,6 +282,33 @@ mod tests {
         for (got, want) in [(r.x0, a.x0), (r.y0, a.y0), (r.x1, a.x1), (r.y1, a.y1)] {
             assert!(got.abs_diff(want) <= 4, "{r:?} vs {a:?}");
         }
+    }
+
+    #[test]
+    fn an_aliased_two_colour_pattern_is_not_noise() {
+        // A yellow lane marking at a grazing angle, aliased into a pixel checkerboard over the
+        // asphalt: sharp edges everywhere, but two colours (and a little shading).
+        let (w, h) = (320, 240);
+        let mut rgb = scene(w, h);
+        for y in 130..142 {
+            for x in 208..224 {
+                let i = (y * w + x) * 3;
+                let shade = ((x + y) % 3) as u8;
+                let c = if (x + y) % 2 == 0 {
+                    [167 + shade, 128, 17]
+                } else {
+                    [56, 56 + shade, 58]
+                };
+                rgb[i..i + 3].copy_from_slice(&c);
+            }
+        }
+        assert!(RegionDetector::default().regions(&rgb, 320, 240).is_empty());
+        // Without the colour test it would have been taken for painted noise.
+        let colour_blind = RegionDetector {
+            noise_colours: 0,
+            ..RegionDetector::default()
+        };
+        assert!(!colour_blind.regions(&rgb, 320, 240).is_empty());
     }
 
     #[test]
