@@ -10,7 +10,8 @@
 use std::sync::Arc;
 
 use rco::control::PathFollower;
-use rco::render::{CameraRenderer, Passes, RenderConfig, visible_objects};
+use rco::render::frustum::Culled;
+use rco::render::{CameraFrame, CameraRenderer, Passes, RenderConfig, visible_objects};
 use rco::route::Route;
 use rco::sim::Simulation;
 use rco::town::{ActorPool, Town};
@@ -136,31 +137,42 @@ fn frustum_culling_changes_no_pixel() {
     );
     let mut renderer = CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL");
     for cam in sim.ego().cameras {
-        renderer.set_frustum_culling(true);
-        let culled = renderer
-            .render(sim.data_mut(), cam, Passes::ALL)
-            .expect("renders");
-        let dropped = renderer.culled_geoms();
-        renderer.set_frustum_culling(false);
-        let full = renderer
-            .render(sim.data_mut(), cam, Passes::ALL)
-            .expect("renders");
+        let (dropped, full) = culling_changes_no_pixel(&mut renderer, &mut sim, cam);
         assert_eq!(renderer.culled_geoms(), 0);
-        assert!(dropped > 50, "camera {cam} culled only {dropped} geoms");
+        assert!(dropped.total() > 50, "camera {cam} culled only {dropped:?}");
         assert!(
             visible_objects(&full.segmentation, renderer.objects()).len() > 3,
             "camera {cam} sees too little for the comparison to mean anything"
         );
-        assert!(culled.rgb == full.rgb, "camera {cam}: colour differs");
-        assert!(
-            culled.depth_m == full.depth_m,
-            "camera {cam}: depth differs"
-        );
-        assert!(
-            culled.segmentation == full.segmentation,
-            "camera {cam}: segmentation differs"
-        );
     }
+}
+
+/// Renders camera `cam` with culling on and then off, asserts colour, depth and segmentation
+/// are the same, and returns what culling dropped and the unculled frame.
+fn culling_changes_no_pixel(
+    renderer: &mut CameraRenderer,
+    sim: &mut Simulation,
+    cam: usize,
+) -> (Culled, CameraFrame) {
+    renderer.set_frustum_culling(true);
+    let culled = renderer
+        .render(sim.data_mut(), cam, Passes::ALL)
+        .expect("renders");
+    let dropped = renderer.culled();
+    renderer.set_frustum_culling(false);
+    let full = renderer
+        .render(sim.data_mut(), cam, Passes::ALL)
+        .expect("renders");
+    assert!(culled.rgb == full.rgb, "camera {cam}: colour differs");
+    assert!(
+        culled.depth_m == full.depth_m,
+        "camera {cam}: depth differs"
+    );
+    assert!(
+        culled.segmentation == full.segmentation,
+        "camera {cam}: segmentation differs"
+    );
+    (dropped, full)
 }
 
 #[test]
@@ -180,23 +192,10 @@ fn actors_waiting_under_the_ground_are_culled_and_change_no_pixel() {
     );
     let mut renderer = CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL");
     let cam = sim.ego().cameras[1];
-    renderer.set_frustum_culling(true);
-    let culled = renderer
-        .render(sim.data_mut(), cam, Passes::ALL)
-        .expect("renders");
-    let under = renderer.culled().under_ground;
-    renderer.set_frustum_culling(false);
-    let full = renderer
-        .render(sim.data_mut(), cam, Passes::ALL)
-        .expect("renders");
+    let (dropped, _) = culling_changes_no_pixel(&mut renderer, &mut sim, cam);
     // 4 cars × 2 boxes, 5 waiting pedestrians × 3, 2 bicycles × 5 are all under the ground.
+    let under = dropped.under_ground;
     assert!(under >= 20, "only {under} geoms culled under the ground");
-    assert!(culled.rgb == full.rgb, "colour differs");
-    assert!(culled.depth_m == full.depth_m, "depth differs");
-    assert!(
-        culled.segmentation == full.segmentation,
-        "segmentation differs"
-    );
 }
 
 fn find(view: &[(ObjectClass, u64, f64)], class: ObjectClass) -> (u64, f64) {

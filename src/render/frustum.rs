@@ -85,10 +85,10 @@ impl Frustum {
 }
 
 /// Drops from `scene` the geoms wholly outside the frustum of its first camera or wholly
-/// under its ground plane (camera above it), keeping the order of the others, and renumbers their segmentation ids (`segid`, which MuJoCo sets to
-/// the geom's index in the scene and the segmentation pass encodes) to their new index;
-/// returns how many were dropped, and why. Geoms without a bounding radius (planes, and decorations
-/// MuJoCo adds) are always kept.
+/// under its ground plane (camera above it), keeping the order of the others, and renumbers
+/// their segmentation ids (`segid`, which MuJoCo sets to the geom's index in the scene and the
+/// segmentation pass encodes) to their new index; returns how many were dropped, and why.
+/// Geoms without a bounding radius (planes, and decorations MuJoCo adds) are always kept.
 ///
 /// # Safety
 /// `scene` must be a scene MuJoCo has updated: `geoms` points at `ngeom` valid geoms.
@@ -186,21 +186,20 @@ impl Ground {
 
     /// Whether a geom's bounding sphere lies wholly under the plane and over its extent.
     fn hides(&self, geom: &mjvGeom) -> bool {
-        let radius = geom.modelrbound;
-        geom.type_ != MjtGeom::mjGEOM_PLANE as i32
-            && radius > 0.0
-            && radius.is_finite()
-            && geom.pos[2] + radius < self.z
-            && self.covers(geom.pos, radius)
+        bounding_radius(geom).is_some_and(|r| geom.pos[2] + r < self.z && self.covers(geom.pos, r))
     }
 }
 
 fn is_culled(geom: &mjvGeom, frustum: &Frustum) -> bool {
+    bounding_radius(geom).is_some_and(|r| frustum.excludes_sphere(geom.pos, r))
+}
+
+/// The radius of a geom's bounding sphere, when it has a usable one (planes and MuJoCo's
+/// decorations do not, and are never culled).
+fn bounding_radius(geom: &mjvGeom) -> Option<f32> {
     let radius = geom.modelrbound;
-    geom.type_ != MjtGeom::mjGEOM_PLANE as i32
-        && radius > 0.0
-        && radius.is_finite()
-        && frustum.excludes_sphere(geom.pos, radius)
+    (geom.type_ != MjtGeom::mjGEOM_PLANE as i32 && radius > 0.0 && radius.is_finite())
+        .then_some(radius)
 }
 
 fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {

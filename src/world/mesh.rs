@@ -211,14 +211,9 @@ impl TriMesh {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_slab_is_closed_with_outward_faces() {
-        let mut m = TriMesh::new();
-        m.add_strip([0.0, 0.0], [2.0, 0.0], 0.5, 0.0, 0.1, 0.0);
-        assert_eq!(m.triangle_count(), 12);
-        // Signed volume from the divergence theorem: positive for outward-facing triangles.
-        let volume: f64 = m
-            .faces
+    /// Signed volume from the divergence theorem: positive for outward-facing triangles.
+    fn signed_volume(m: &TriMesh) -> f64 {
+        m.faces
             .iter()
             .map(|t| {
                 let [a, b, c] = t.map(|i| m.vertices[i as usize]);
@@ -226,7 +221,15 @@ mod tests {
                     + a[2] * (b[0] * c[1] - b[1] * c[0]))
                     / 6.0
             })
-            .sum();
+            .sum()
+    }
+
+    #[test]
+    fn a_slab_is_closed_with_outward_faces() {
+        let mut m = TriMesh::new();
+        m.add_strip([0.0, 0.0], [2.0, 0.0], 0.5, 0.0, 0.1, 0.0);
+        assert_eq!(m.triangle_count(), 12);
+        let volume = signed_volume(&m);
         assert!((volume - 2.0 * 1.0 * 0.1).abs() < 1e-12, "{volume}");
     }
 
@@ -236,16 +239,7 @@ mod tests {
         assert_eq!(m.normals.len(), m.vertices.len());
         // Side 28 × 4 × 2, caps 2 × (28 + 28 × 2).
         assert_eq!(m.triangle_count(), 28 * 4 * 2 + 2 * (28 + 28 * 2));
-        let volume: f64 = m
-            .faces
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|i| m.vertices[i as usize]);
-                (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-                    + a[2] * (b[0] * c[1] - b[1] * c[0]))
-                    / 6.0
-            })
-            .sum();
+        let volume = signed_volume(&m);
         // A 28-gon of circumradius 0.5, 2 m tall.
         let area = 0.5 * 28.0 * 0.25 * (std::f64::consts::TAU / 28.0).sin();
         assert!((volume - area * 2.0).abs() < 1e-9, "{volume}");
