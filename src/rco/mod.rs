@@ -14,6 +14,7 @@
 //! | [`rules`] | the offline commonsense reasoner |
 //! | [`controller`] | override and the plan/act machine |
 //! | [`scene`] | what RCO and reasoners see: regions, detections, navigation, surroundings |
+//! | [`signal_heads`] | the heads governing the approach, and the memory of the last one read |
 //! | [`deficit_regions`] | deficit regions found in the pixels |
 //! | `range` | free distance ahead from depth |
 //! | [`trace`] | the decision trace and the counts |
@@ -31,6 +32,7 @@ pub mod rules;
 pub mod safety_constraint_module;
 pub mod scene;
 pub mod short_term_motion_planner;
+pub mod signal_heads;
 pub mod trace;
 
 use crate::kinds::bounds::within;

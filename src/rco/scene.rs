@@ -181,6 +181,20 @@ pub struct JunctionBrief {
     /// The car has already stopped at this junction and seen it clear (LLM-RCO's memory of
     /// its own stop-observe-move).
     pub stopped_and_observed: bool,
+    /// The last state LLM-RCO read on a signal head governing this approach, once the head is
+    /// out of view (LLM-RCO's memory of its own frames): a red or yellow until a green is
+    /// read or the junction is passed, a green for a moment. Absent when none was read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub light_last_read: Option<LightSighting>,
+}
+
+/// A state read on a signal head, and how long ago.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct LightSighting {
+    /// The state read.
+    pub state: LightState,
+    /// Seconds since it was read.
+    pub age_s: f64,
 }
 
 /// Navigation as a reasoner is told of it.
@@ -225,6 +239,7 @@ impl NavigationBrief {
                 turn: j.turn,
                 control: j.control,
                 stopped_and_observed: false,
+                light_last_read: None,
             });
         Self {
             speed_limit_mps: nav.speed_limit_mps,

@@ -28,6 +28,7 @@ use crate::rco::reasoner::Reasoner;
 use crate::rco::safety_constraint_module::{self as sc, Measurements, SafetyConstraints};
 use crate::rco::scene::{EgoBrief, FrameView, NavigationBrief, Surroundings};
 use crate::rco::short_term_motion_planner::{MoveTrigger, PlannedStep};
+use crate::rco::signal_heads::SignalMemory;
 use crate::rco::trace::{RcoStats, TickTrace};
 use crate::vehicle::{Action, EgoState};
 
@@ -95,6 +96,9 @@ pub struct Rco {
     /// Route distance of the junction entry where a stop-observe-move ended with the junction
     /// clear.
     observed_junction_s: Option<f64>,
+    /// The last state read on a head governing the approach, and the frame it was last fed.
+    signal_memory: SignalMemory,
+    signal_memory_frame: Option<u64>,
     stats: RcoStats,
     trace: Vec<TickTrace>,
     /// The record of the last overriding tick, if the last `act` overrode.
@@ -146,6 +150,8 @@ impl Rco {
             pid: SteeringPid::default(),
             standstill_since_s: None,
             observed_junction_s: None,
+            signal_memory: SignalMemory::default(),
+            signal_memory_frame: None,
             stats,
             trace: Vec::new(),
             this_tick: None,
@@ -278,21 +284,24 @@ impl Rco {
         } else {
             self.standstill_since_s = None;
         }
-        if !self.overriding {
-            self.last_throttle = base.throttle;
-            return base;
-        }
         let Some(frame) = self.history.back().cloned() else {
             self.last_throttle = base.throttle;
             return base;
         };
-        self.stats.override_ticks += 1;
+        // The signal memory is fed every new frame, whoever drives: a red read on the
+        // approach must still hold when control passes to LLM-RCO at the line.
         let nav = obs.navigation;
         let ego = obs.ego;
-        let mut ego_brief = EgoBrief::from(&ego);
-        ego_brief.standstill_s = self.standstill_s(t);
         let target = self.pid.target_point(nav, &ego);
         let mut brief = NavigationBrief::new(nav, &ego, target);
+        self.remember_signal(&frame, &mut brief, t);
+        if !self.overriding {
+            self.last_throttle = base.throttle;
+            return base;
+        }
+        self.stats.override_ticks += 1;
+        let mut ego_brief = EgoBrief::from(&ego);
+        ego_brief.standstill_s = self.standstill_s(t);
         if let (Some(j), Some(seen)) = (brief.next_junction.as_mut(), self.observed_junction_s) {
             j.stopped_and_observed = (nav.progress_m + j.entry_m - seen).abs() < 1.0;
         }
@@ -360,6 +369,22 @@ impl Rco {
         self.this_tick = Some(tick);
         self.last_throttle = action.throttle;
         action
+    }
+
+    /// Feeds a new `frame` to the signal memory and tells `brief`'s next junction what it
+    /// remembers once the governing head is out of view.
+    fn remember_signal(&mut self, frame: &FrameView, brief: &mut NavigationBrief, t: f64) {
+        let Some(j) = brief.next_junction else {
+            return;
+        };
+        let junction_s = brief.progress_m + j.entry_m;
+        if self.signal_memory_frame != Some(frame.index) {
+            self.signal_memory_frame = Some(frame.index);
+            self.signal_memory.observe(frame, brief, &j, junction_s, t);
+        }
+        if let Some(j) = brief.next_junction.as_mut() {
+            j.light_last_read = self.signal_memory.recall(junction_s, t, frame.index);
+        }
     }
 
     /// Counts how the current plan, if any, ended.

@@ -25,6 +25,8 @@ struct Scripted {
     plans: Arc<Mutex<VecDeque<Result<MotionPlanReply, ReasonerError>>>>,
     calls: Arc<Mutex<(u32, u32, u32)>>,
     shown: Arc<Mutex<Vec<Vec<f64>>>>,
+    /// The next junction of each motion-planning request.
+    junctions: Arc<Mutex<Vec<Option<crate::rco::scene::JunctionBrief>>>>,
 }
 
 impl Reasoner for Scripted {
@@ -46,8 +48,15 @@ impl Reasoner for Scripted {
             rationale: "scripted".into(),
         })
     }
-    fn motion_planning(&mut self, _: &MotionPlanRequest) -> Result<MotionPlanReply, ReasonerError> {
+    fn motion_planning(
+        &mut self,
+        request: &MotionPlanRequest,
+    ) -> Result<MotionPlanReply, ReasonerError> {
         self.calls.lock().unwrap().1 += 1;
+        self.junctions
+            .lock()
+            .unwrap()
+            .push(request.navigation.next_junction);
         self.plans
             .lock()
             .unwrap()
@@ -101,6 +110,7 @@ fn rco_shown(
         plans: Arc::new(Mutex::new(plans.into())),
         calls: calls.clone(),
         shown: shown.clone(),
+        junctions: Arc::default(),
     };
     (
         Rco::new(config, Box::new(r), Weather::Clear, Daylight::Noon),
@@ -454,4 +464,65 @@ fn the_previous_throttle_of_table_a1_is_the_one_sent_last_whoever_drove() {
     r.observe_view(frame(1, &[SMALL]));
     let a = tick_with(&mut r, 0.05, base);
     assert!((a.throttle - 0.7).abs() < 1e-9, "0.5 + 0.2: {a:?}");
+}
+
+#[test]
+fn a_red_read_while_the_base_agent_drove_reaches_the_planner_once_the_head_is_out_of_view() {
+    let junctions = Arc::new(Mutex::new(Vec::new()));
+    let mut r = Rco::new(
+        config(),
+        Box::new(Scripted {
+            plans: Arc::default(),
+            calls: Arc::default(),
+            shown: Arc::default(),
+            junctions: junctions.clone(),
+        }),
+        Weather::Clear,
+        Daylight::Noon,
+    );
+    // A junction 30 m ahead of the car (the route starts 10 m behind it).
+    let mut nav = nav();
+    nav.junctions.push(crate::agent::JunctionAhead {
+        s_m: 44.0,
+        stop_line_s_m: 40.0,
+        turn: crate::town::Turn::Straight,
+        control: None,
+        centre: [40.0, 0.0],
+        radius_m: 8.0,
+    });
+    fn obs(t: f64, nav: &Navigation) -> Observation<'_> {
+        Observation {
+            time_s: t,
+            dt_s: 0.05,
+            ego: ego(),
+            detections: &[],
+            stop_line_m: None,
+            navigation: nav,
+            privileged: None,
+        }
+    }
+    // No deficit: the base agent drives while the head over the lane beyond the line shows red.
+    let mut seen = frame(0, &[]);
+    seen.detections.push(crate::rco::scene::DetectionBrief {
+        camera: 1,
+        class: crate::kinds::ObjectClass::TrafficLight,
+        bbox: SMALL,
+        car_xy_m: [45.0, -1.0],
+        distance_m: 45.0,
+        light: Some(crate::town::LightState::Red),
+    });
+    r.observe_view(seen);
+    assert_eq!(r.act(&obs(0.0, &nav), BASE), BASE);
+    // A deficit appears; the head is out of view: LLM-RCO plans with the red it read.
+    r.observe_view(frame(1, &[SMALL]));
+    r.act(&obs(0.1, &nav), BASE);
+    let planned = junctions.lock().unwrap().clone();
+    let j = planned
+        .first()
+        .copied()
+        .flatten()
+        .expect("the planner was told of the junction");
+    let read = j.light_last_read.expect("the red read is remembered");
+    assert_eq!(read.state, crate::town::LightState::Red);
+    assert!((read.age_s - 0.1).abs() < 1e-9, "{read:?}");
 }

@@ -253,14 +253,20 @@ fn junction_ahead(request: &MotionPlanRequest, s: &mut SpeedTarget) {
         if approach.signalised() && red {
             // Never speed up toward a red light; stop at the line, planned gently enough
             // that the controls' lag still ends before it.
+            let why = match j.light_last_read.filter(|_| approach.light_remembered) {
+                Some(m) => format!("red light remembered, read {:.0} s ago", m.age_s),
+                None => "red light seen".into(),
+            };
             s.cap(
                 stopping_speed(j.stop_line_m, 1.0, 2.0).min(v0.max(3.0)),
-                "red light seen".into(),
+                why,
             );
             s.stop_by(j.stop_line_m - 1.0);
         }
         if approach.stop_controlled() && request.ego.standstill_s < 1.5 && !j.stopped_and_observed {
-            let seen = if approach.map.is_some() {
+            let seen = if approach.stale_red {
+                "all-way stop: a red read long ago, the head out of view"
+            } else if approach.map.is_some() {
                 "stop sign on the map"
             } else {
                 "stop sign seen"

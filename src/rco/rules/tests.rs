@@ -7,12 +7,13 @@ use crate::agent::JunctionControl;
 use crate::deficit::PixelBox;
 use crate::kinds::ObjectClass;
 use crate::kinds::atmosphere::{Daylight, Weather};
-use crate::rco::action_mapping::SpeedControl;
+use crate::rco::action_mapping::{DrivingBehavior, SpeedControl};
 use crate::rco::hazard_inference::{HazardInferenceReply, Strategy};
-use crate::rco::scene::{DetectionBrief, EgoBrief, JunctionBrief, Surroundings};
+use crate::rco::scene::{DetectionBrief, EgoBrief, JunctionBrief, LightSighting, Surroundings};
 use crate::rco::scene::{FrameView, NavigationBrief};
 use crate::rco::short_term_motion_planner::MotionPlanRequest;
 use crate::rco::short_term_motion_planner::ObservedConditions;
+use crate::rco::signal_heads::RED_MEMORY_S;
 use crate::town::LightState;
 use crate::town::network::Turn;
 
@@ -60,6 +61,7 @@ fn request(line_m: f64, v: f64, lights: Vec<DetectionBrief>) -> MotionPlanReques
                 turn: Turn::Straight,
                 control: Some(JunctionControl::Signal),
                 stopped_and_observed: false,
+                light_last_read: None,
             }),
             progress_m: 100.0,
             remaining_m: 300.0,
@@ -348,4 +350,78 @@ fn a_cyclist_crossing_in_from_well_beside_the_road_is_stopped_for_when_it_will_m
     request.frames = vec![before, now];
     let reply = RulesReasoner.hazard_inference(&request).expect("a reply");
     assert_eq!(reply.strategy, Strategy::Move, "{}", reply.rationale);
+}
+
+/// `unmapped` with a light read on the approach `age_s` ago and the head now out of view.
+fn remembering(line_m: f64, v: f64, state: LightState, age_s: f64) -> MotionPlanRequest {
+    let mut r = unmapped(line_m, v, vec![]);
+    if let Some(j) = r.navigation.next_junction.as_mut() {
+        j.light_last_read = Some(LightSighting { state, age_s });
+    }
+    r
+}
+
+#[test]
+fn a_red_read_on_the_approach_holds_once_the_head_is_out_of_view() {
+    // At rest at the line, the head above the cameras' view: the red read 5 s ago holds.
+    let mut r = remembering(0.5, 0.0, LightState::Red, 5.0);
+    r.ego.standstill_s = 5.0;
+    let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+    assert!(
+        plan.rationale.contains("red light remembered"),
+        "{}",
+        plan.rationale
+    );
+    assert!(
+        plan.steps
+            .iter()
+            .all(|s| s.action.behavior == DrivingBehavior::Stop),
+        "{plan:?}"
+    );
+    // Nothing remembered and nothing seen: the car moves off (the regression this memory
+    // fixes).
+    let mut r = unmapped(0.5, 0.0, vec![]);
+    r.ego.standstill_s = 5.0;
+    let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+    assert!(
+        plan.steps
+            .iter()
+            .any(|s| s.action.behavior != DrivingBehavior::Stop),
+        "{plan:?}"
+    );
+    // A yellow read and lost is followed by a red: still stopped for when it can be.
+    let r = remembering(25.0, 8.0, LightState::Yellow, 3.0);
+    let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+    assert!(plan.rationale.contains("red light"), "{}", plan.rationale);
+    // A head seen in the frame wins over the memory.
+    let mut r = remembering(0.5, 0.0, LightState::Red, 5.0);
+    r.frame
+        .detections
+        .push(light(20.0, -1.0, LightState::Green));
+    r.ego.standstill_s = 5.0;
+    let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+    assert!(!plan.rationale.contains("red light"), "{}", plan.rationale);
+}
+
+#[test]
+fn a_stale_red_memory_makes_the_junction_an_all_way_stop() {
+    // Rolling toward the line with a red read long ago: stop at the line first.
+    let r = remembering(6.0, 3.0, LightState::Red, RED_MEMORY_S + 1.0);
+    let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+    assert!(!plan.rationale.contains("red light"), "{}", plan.rationale);
+    assert!(
+        plan.rationale.contains("all-way stop"),
+        "{}",
+        plan.rationale
+    );
+    // Stopped there long enough with the junction clear: it goes.
+    let mut r = remembering(0.5, 0.0, LightState::Red, RED_MEMORY_S + 1.0);
+    r.ego.standstill_s = RED_MEMORY_S;
+    let plan = RulesReasoner.motion_planning(&r).expect("a plan");
+    assert!(
+        plan.steps
+            .iter()
+            .any(|s| s.action.behavior != DrivingBehavior::Stop),
+        "{plan:?}"
+    );
 }
