@@ -37,6 +37,10 @@ pub enum Style {
     Cautious,
 }
 
+/// Below this speed an agent that means to stop at a light may still speed up toward it (m/s):
+/// a car that stopped short of the line must be able to creep up to it.
+const NO_SPEEDING_UP_BELOW_MPS: f64 = 3.0;
+
 /// A perception-driven agent.
 #[derive(Debug, Clone)]
 pub struct PerceivedAgent {
@@ -251,7 +255,9 @@ impl PerceivedAgent {
                 }
             } else {
                 plan.stop_within = plan.stop_within.min(to_line - 0.3);
-                let vt = stopping_speed(to_line, 0.3, decel);
+                // Never speed up toward a light it means to stop at: speeding up toward a
+                // yellow carries the car into the distance where it can no longer stop.
+                let vt = stopping_speed(to_line, 0.3, decel).min(v.max(NO_SPEEDING_UP_BELOW_MPS));
                 plan.cap(vt, || format!("red light, line {to_line:.1} m"));
             }
         } else if !believes_red {
