@@ -41,6 +41,9 @@ pub enum Style {
 /// a car that stopped short of the line must be able to creep up to it.
 const NO_SPEEDING_UP_BELOW_MPS: f64 = 3.0;
 
+/// How much of the throttle a full steering lock takes away.
+const THROTTLE_PER_STEER: f64 = 0.7;
+
 /// A perception-driven agent.
 #[derive(Debug, Clone)]
 pub struct PerceivedAgent {
@@ -344,6 +347,12 @@ impl PerceivedAgent {
                 plan.why = "creeping (stuck rule)".into();
             }
             action = self.follower.action(&nav.path, &ego, plan.target, obs.dt_s);
+            // The tyres' grip is shared between turning and driving: the harder the car
+            // steers, the less throttle it gives (full throttle out of a turn on a wet road
+            // slides the car off its lane).
+            action.throttle = action
+                .throttle
+                .min(1.0 - THROTTLE_PER_STEER * action.steer.abs());
         }
         // Brake as hard as stopping in time needs, not only as the speed controller would.
         if plan.stop_within.is_finite() && plan.target < v {
@@ -393,7 +402,7 @@ impl Agent for PerceivedAgent {
         let (cruise, decel, margin) = style_figures(self.style, nav.speed_limit_mps, v);
         let creeping = obs.time_s < self.creep_until_s;
         let lateral = match self.style {
-            Style::Aggressive => 3.5,
+            Style::Aggressive => 3.0,
             Style::Cautious => 2.5,
         };
         let mut plan = Plan {
