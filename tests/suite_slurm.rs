@@ -1,8 +1,8 @@
 //! `rco suite slurm`: the sbatch array script's text (array size, the shard of each task, the
 //! report job after the array, quoting), checked by bash's parser, and its two paths run with
-//! stand-ins for `sbatch` and `rco` on PATH (no Slurm here): on a login node it submits itself
-//! as the array and then the report job depending on it; as array task 1 of 2 it runs
-//! `rco suite run SUITE --out DIR --shard 1/2`. Also the command line of `rco suite`.
+//! stand-ins for `sbatch` and `rco` on PATH (no Slurm needed; `suite_slurm_cluster.rs` runs it
+//! on a real one): on a login node it submits itself as the array and then the report job
+//! depending on it; as array task 1 of 2 it runs `rco suite run SUITE --out DIR --shard 1/2`. Also the command line of `rco suite`.
 
 use std::path::Path;
 use std::process::Command;
