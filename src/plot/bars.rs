@@ -1,6 +1,7 @@
 //! Grouped bar charts in panels stacked top to bottom: each panel has groups along x (classes,
-//! say) and one bar per series in each group (strategies, tasks, models), a y axis from zero,
-//! optional value labels on the bars and a legend.
+//! say) and one bar per series in each group (strategies, tasks, models), a y axis from zero
+//! (or from below zero when a value is negative: bars then hang from a zero line, as the
+//! step-limit figure's Δs do), optional value labels on the bars and a legend.
 
 use std::path::Path;
 
@@ -28,7 +29,7 @@ pub struct BarPanel {
     pub groups: Vec<String>,
     /// Series, each drawn in its colour.
     pub series: Vec<BarSeries>,
-    /// Top of the y axis (default: 10 % above the largest value).
+    /// Top of the y axis (default: 15 % above the largest value).
     pub y_max: Option<f64>,
     /// Write each bar's value above it.
     pub value_labels: bool,
@@ -84,15 +85,29 @@ impl BarPanel {
         Ok(())
     }
 
+    fn finite(&self) -> impl Iterator<Item = f64> + '_ {
+        self.series
+            .iter()
+            .flat_map(|s| s.values.iter().copied())
+            .filter(|v| v.is_finite())
+    }
+
+    /// The bottom of the y axis: zero, or 15 % below the smallest value when it is negative.
+    fn bottom(&self) -> f64 {
+        let m = self.finite().fold(0.0, f64::min);
+        if m < 0.0 { m * 1.15 } else { 0.0 }
+    }
+
     fn top(&self) -> f64 {
         self.y_max.unwrap_or_else(|| {
-            let m = self
-                .series
-                .iter()
-                .flat_map(|s| s.values.iter().copied())
-                .filter(|v| v.is_finite())
-                .fold(0.0, f64::max);
-            if m > 0.0 { m * 1.15 } else { 1.0 }
+            let m = self.finite().fold(0.0, f64::max);
+            if m > 0.0 {
+                m * 1.15
+            } else if self.bottom() < 0.0 {
+                -self.bottom() * 0.1
+            } else {
+                1.0
+            }
         })
     }
 
@@ -104,14 +119,14 @@ impl BarPanel {
         DB::ErrorType: 'static,
     {
         let n = self.groups.len();
-        let top = self.top();
+        let (bottom, top) = (self.bottom(), self.top());
         let mut chart = ChartBuilder::on(area)
             .caption(&self.title, (FAMILY, 18))
             .margin(8)
             .margin_right(16)
             .x_label_area_size(28)
             .y_label_area_size(56)
-            .build_cartesian_2d(0f64..n as f64, 0f64..top)
+            .build_cartesian_2d(0f64..n as f64, bottom..top)
             .map_err(draw_err)?;
         chart
             .configure_mesh()
@@ -122,6 +137,14 @@ impl BarPanel {
             .axis_desc_style((FAMILY, 14))
             .draw()
             .map_err(draw_err)?;
+        if bottom < 0.0 {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    [(0.0, 0.0), (n as f64, 0.0)],
+                    BLACK.stroke_width(1),
+                )))
+                .map_err(draw_err)?;
+        }
         let k = self.series.len() as f64;
         let width = 0.8 / k;
         for (j, s) in self.series.iter().enumerate() {
@@ -134,7 +157,7 @@ impl BarPanel {
                 .map(|(i, &v)| {
                     let x0 = i as f64 + 0.1 + j as f64 * width;
                     Rectangle::new(
-                        [(x0, 0.0), (x0 + width * 0.92, v.min(top))],
+                        [(x0, 0.0), (x0 + width * 0.92, v.clamp(bottom, top))],
                         colour.filled(),
                     )
                 });
@@ -158,18 +181,20 @@ impl BarPanel {
                         } else {
                             format!("{v:.1}")
                         };
-                        Text::new(
-                            text,
-                            (x, (v + top * 0.02).min(top * 0.97)),
-                            (FAMILY, 11).into_font(),
-                        )
+                        let span = top - bottom;
+                        let y = if v >= 0.0 {
+                            (v + span * 0.02).min(top - span * 0.03)
+                        } else {
+                            (v - span * 0.02).max(bottom + span * 0.08)
+                        };
+                        Text::new(text, (x, y), (FAMILY, 11).into_font())
                     });
                 chart.draw_series(labels).map_err(draw_err)?;
             }
         }
         // Group names under the axis, centred on each group.
         for (i, g) in self.groups.iter().enumerate() {
-            let (px, py) = chart.backend_coord(&(i as f64 + 0.5, 0.0));
+            let (px, py) = chart.backend_coord(&(i as f64 + 0.5, bottom));
             let style = TextStyle::from((FAMILY, 13).into_font()).pos(
                 plotters::style::text_anchor::Pos::new(
                     plotters::style::text_anchor::HPos::Center,
@@ -296,6 +321,62 @@ mod tests {
         );
         let png = chart.to_png().unwrap();
         assert_eq!(&png[1..4], b"PNG");
+    }
+
+    #[test]
+    fn negative_values_hang_below_a_zero_line() {
+        let chart = BarChart {
+            panels: vec![BarPanel {
+                title: "delta".into(),
+                y_label: "Δ".into(),
+                groups: vec!["up".into(), "down".into()],
+                series: vec![BarSeries {
+                    name: "ΔDS".into(),
+                    values: vec![40.0, -40.0],
+                }],
+                y_max: None,
+                value_labels: true,
+            }],
+            width: 400,
+            panel_height: 400,
+        };
+        let (rgb, w, h) = chart.render_rgb().unwrap();
+        let c = PALETTE[0];
+        let (mut above, mut below) = (0, 0);
+        for (k, p) in rgb.chunks_exact(3).enumerate() {
+            if (p[0], p[1], p[2]) == (c.0, c.1, c.2) {
+                let (x, y) = (k as u32 % w, k as u32 / w);
+                if y < h / 2 {
+                    above += 1;
+                } else {
+                    below += 1;
+                }
+                assert!(x > 0);
+            }
+        }
+        // The zero line is at mid-height: one bar above it, one as large below it.
+        assert!(above > 1000, "{above}");
+        assert!(below > 1000, "{below}");
+        let ratio = f64::from(above) / f64::from(below);
+        assert!((0.8..1.25).contains(&ratio), "{above} against {below}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_chart_file_takes_the_umask_like_any_new_file() {
+        use std::os::unix::fs::PermissionsExt as _;
+        let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("plain");
+        std::fs::write(&plain, b"x").unwrap();
+        let png = dir.path().join("chart.png");
+        let chart = BarChart {
+            panels: vec![panel()],
+            width: 300,
+            panel_height: 200,
+        };
+        chart.write_png(&png).unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&png), mode(&plain));
     }
 
     #[test]

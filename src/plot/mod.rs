@@ -71,7 +71,8 @@ pub fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, PlotEr
     Ok(out)
 }
 
-/// Writes `bytes` to `path` atomically (a temporary file beside it, renamed into place).
+/// Writes `bytes` to `path` atomically (a temporary file beside it, renamed into place), with
+/// the mode `File::create` would give (the umask applies), not a temporary file's 0600.
 ///
 /// # Errors
 /// [`PlotError::Write`].
@@ -85,7 +86,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| err(&e))?;
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| err(&e))?;
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(dir).map_err(|e| err(&e))?;
     std::io::Write::write_all(&mut tmp, bytes).map_err(|e| err(&e))?;
     tmp.persist(path).map_err(|e| err(&e.error))?;
     Ok(())

@@ -15,8 +15,11 @@
 //! | `store` | the results folder: manifest, one record per episode, resume |
 //! | `merge` | shard folders merged into one, mixed suites and versions refused |
 //! | `runner` | running a shard's episodes with N workers, failures recorded |
-//! | `report` | the tables: Markdown, CSV, JSON |
-//! | `plots` | the report's charts: DS, speed-control shares |
+//! | `report` | the tables' rows: Markdown, CSV, JSON |
+//! | `tables` | a table as data (cells with links), as Markdown and as HTML |
+//! | `html` | `report.html`: the same tables, inline CSS, the charts embedded |
+//! | `step_limit` | the step-limit figure: ΔRC, ΔIS, ΔDS against the limit, table and chart |
+//! | `plots` | the report's charts: DS, speed-control shares, the step-limit Δs |
 //! | `tally` | per-km figures of a row: infractions by kind, plans, LLM requests, tokens, cost |
 //! | `slurm` | the sbatch array script |
 //! | `k8s` | the Kubernetes Indexed Job manifest |
@@ -25,6 +28,7 @@
 
 mod expand;
 mod file;
+mod html;
 mod k8s;
 mod merge;
 mod plots;
@@ -32,7 +36,9 @@ mod report;
 mod runner;
 mod shard;
 mod slurm;
+mod step_limit;
 mod store;
+mod tables;
 mod tally;
 
 pub use expand::{Episode, RcoChoice, expand};
@@ -42,7 +48,7 @@ pub use file::{
 };
 pub use k8s::{K8sOptions, dns_label, k8s_job};
 pub use merge::{MergeSummary, merge};
-pub use plots::write_charts;
+pub use plots::{CHARTS, write_charts};
 pub use report::{Report, RouteRow, Row, Stat, report};
 pub use runner::{
     ClosedLoopRunner, EpisodeRunner, Outcome, RunOptions, RunSummary, closed_loop_outcome,
@@ -50,7 +56,11 @@ pub use runner::{
 };
 pub use shard::{Shard, expected_cost, partition};
 pub use slurm::{SlurmOptions, slurm_script};
-pub use store::{EpisodeRecord, Manifest, ManifestEntry, RecordOutcome, ResultsDir};
+pub use step_limit::{StepDelta, deltas as step_limit_deltas};
+pub use store::{
+    EpisodeRecord, Manifest, ManifestEntry, RecordOutcome, ResultsDir, is_failure, recording_path,
+};
+pub use tables::{Cell, Link, Table};
 pub use tally::Usage;
 
 /// The rco version every result is tagged with (results of another version are not mixed).

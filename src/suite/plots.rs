@@ -1,15 +1,19 @@
 //! The report's charts as PNG, drawn with `crate::plot`: `ds.png` (DS per deficit, a bar per
-//! configuration, a panel per route set × agent) and `speed_control.png` (LLM-RCO's
+//! configuration, a panel per route set × agent), `speed_control.png` (LLM-RCO's
 //! speed-control shares per deficit, a panel per route set × agent × configuration), when
-//! LLM-RCO ran. (The step-limit figure's Δ bars go below zero, which `crate::plot`'s axes,
-//! from zero, do not draw: not here yet.)
+//! LLM-RCO ran, and `step_limit.png` (the step-limit figure's Δs, `step_limit`), when the suite
+//! has step limits.
 
 use crate::plot::{BarChart, BarPanel, BarSeries};
 
 use super::SuiteError;
 use super::report::{Report, Row};
 
-/// Writes `ds.png`, and `speed_control.png` when LLM-RCO ran, into `dir`.
+/// The charts' file names, in the order the HTML report shows them.
+pub const CHARTS: [&str; 3] = ["ds.png", "speed_control.png", "step_limit.png"];
+
+/// Writes `ds.png`, `speed_control.png` when LLM-RCO ran, and `step_limit.png` when the suite
+/// has step limits, into `dir`.
 ///
 /// # Errors
 /// [`SuiteError::Plot`].
@@ -17,6 +21,7 @@ pub fn write_charts(report: &Report, dir: &std::path::Path) -> Result<(), SuiteE
     let charts = [
         ("ds.png", ds_chart(report)),
         ("speed_control.png", speed_control_chart(report)),
+        ("step_limit.png", super::step_limit::chart(report)),
     ];
     for (name, chart) in charts {
         if let Some(chart) = chart {

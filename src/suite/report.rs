@@ -3,14 +3,18 @@
 //! excluded, each the mean ± standard deviation (n − 1) over seeds of the per-seed mean over
 //! the row's routes (the paper's "mean ± std over 3 seeds" of benchmark scores). Failed and
 //! missing episodes are counted per row and listed; they do not enter the means. Markdown,
-//! CSV and JSON of the same rows.
+//! HTML (`tables`, `html`), CSV and JSON of the same rows; a row's episodes link to their
+//! recordings where `--record` kept them.
 
 use std::collections::BTreeMap;
 
 use serde::Serialize;
 
 use super::SuiteError;
-use super::store::{Manifest, ManifestEntry, RecordOutcome, ResultsDir};
+use super::store::{
+    EpisodeRecord, Manifest, ManifestEntry, RecordOutcome, ResultsDir, is_failure, recording_path,
+};
+use super::tables::{Cell, Link, Table};
 use super::tally::{Tally, Usage};
 
 /// A mean ± standard deviation over seeds.
@@ -81,6 +85,12 @@ pub struct Row {
     pub ds_deficit_excluded: Stat,
     /// Infractions, LLM-RCO plans and LLM use per km.
     pub usage: Usage,
+    /// Whether LLM-RCO ran in the row's episodes.
+    pub rco: bool,
+    /// LLM-RCO's step limit when the configuration sets one.
+    pub step_limit: Option<usize>,
+    /// The recordings of the row's episodes that have one.
+    pub links: Vec<Link>,
 }
 
 /// One route of a row: its scores over seeds.
@@ -104,6 +114,8 @@ pub struct RouteRow {
     pub rc: Stat,
     /// Infraction score.
     pub is: Stat,
+    /// The recordings of the route's episodes that have one.
+    pub links: Vec<Link>,
 }
 
 /// The report of a results folder.
@@ -145,12 +157,14 @@ pub fn report(dir: &ResultsDir) -> Result<Report, SuiteError> {
         });
     };
     let records = dir.records()?;
-    Ok(build(&manifest, |hash| {
-        records.get(hash).map(|r| match r.outcome {
-            RecordOutcome::Finished => Ok(r.result.clone().unwrap_or_default()),
-            RecordOutcome::Failed => Err(r.error.clone().unwrap_or_default()),
-        })
-    }))
+    Ok(build(
+        &manifest,
+        |hash| records.get(hash),
+        |hash| {
+            let rel = recording_path(hash);
+            dir.root().join(&rel).is_file().then_some(rel)
+        },
+    ))
 }
 
 /// Places each name in order of first appearance.
@@ -179,6 +193,9 @@ fn empty_row(x: &ManifestEntry) -> Row {
         as_mps: Stat::default(),
         ds_deficit_excluded: Stat::default(),
         usage: Usage::default(),
+        rco: false,
+        step_limit: None,
+        links: Vec::new(),
     }
 }
 
@@ -202,11 +219,12 @@ fn push_metrics(per_seed: &mut PerSeed, seed: u64, result: &serde_json::Value) {
     }
 }
 
-/// The report from the manifest and each episode's outcome (by hash: the result, or why it
-/// failed; none when missing).
-fn build(
+/// The report from the manifest, each episode's record (by hash; none when missing) and its
+/// recording (by hash, relative to the folder; none when not kept).
+fn build<'a>(
     manifest: &Manifest,
-    outcome: impl Fn(&str) -> Option<Result<serde_json::Value, String>>,
+    record: impl Fn(&str) -> Option<&'a EpisodeRecord>,
+    recording: impl Fn(&str) -> Option<String>,
 ) -> Report {
     let e = &manifest.episodes;
     let sets = order_of(e.iter().map(|x| x.route_set.as_str()));
@@ -228,7 +246,27 @@ fn build(
             .entry(key)
             .or_insert_with(|| (empty_row(x), BTreeMap::new(), Tally::default()));
         row.expected += 1;
-        match outcome(&x.hash) {
+        let seen = record(&x.hash);
+        if let Some(rco) = seen.and_then(|r| r.episode.rco.as_ref()) {
+            row.rco = true;
+            row.step_limit = row.step_limit.or(rco.step_limit);
+        }
+        let link = |label: String| {
+            recording(&x.hash).map(|href| {
+                let bad = seen.is_some_and(|r| is_failure(r.outcome, r.result.as_ref()));
+                Link {
+                    label: if bad { format!("{label} ✗") } else { label },
+                    href,
+                }
+            })
+        };
+        row.links
+            .extend(link(format!("{}/seed{}", x.route, x.seed)));
+        let outcome = seen.map(|r| match r.outcome {
+            RecordOutcome::Finished => Ok(r.result.clone().unwrap_or_default()),
+            RecordOutcome::Failed => Err(r.error.clone().unwrap_or_default()),
+        });
+        match outcome {
             None => missing.push(x.id.clone()),
             Some(Err(why)) => {
                 row.failed += 1;
@@ -238,7 +276,7 @@ fn build(
                 row.finished += 1;
                 push_metrics(per_seed, x.seed, &result);
                 tally.add(&result);
-                let (_, route_seeds) = per_route
+                let (route_row, route_seeds) = per_route
                     .entry((key, routes[x.route.as_str()]))
                     .or_insert_with(|| {
                         let route_row = RouteRow {
@@ -251,9 +289,11 @@ fn build(
                             ds: Stat::default(),
                             rc: Stat::default(),
                             is: Stat::default(),
+                            links: Vec::new(),
                         };
                         (route_row, BTreeMap::new())
                     });
+                route_row.links.extend(link(format!("seed{}", x.seed)));
                 push_metrics(route_seeds, x.seed, &result);
             }
         }
@@ -292,116 +332,192 @@ fn build(
 }
 
 impl Report {
-    /// The table as Markdown, with the missing and failed episodes under it.
-    pub fn markdown(&self) -> String {
-        let mut out = format!(
-            "# Suite {} (rco {})\n\nMean ± std (n − 1) over seeds of the per-seed mean over \
-             the routes; IS in 0..1, AS in m/s.\n\n",
-            self.suite, self.rco_version
-        );
-        out.push_str(
-            "| route set | agent | deficit | configuration | episodes | DS | RC | IS | AS | DS (deficit excl.) |\n",
-        );
-        out.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
-        for r in &self.rows {
-            let episodes = if r.failed > 0 {
-                format!("{}/{} ({} failed)", r.finished, r.expected, r.failed)
-            } else {
-                format!("{}/{}", r.finished, r.expected)
-            };
-            out.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                r.route_set,
-                r.agent,
-                r.deficit,
-                r.configuration,
-                episodes,
-                r.ds.text(2),
-                r.rc.text(2),
-                r.is.text(3),
-                r.as_mps.text(2),
-                r.ds_deficit_excluded.text(2)
-            ));
-        }
-        out.push_str(&self.usage_markdown());
-        out.push_str(&self.routes_markdown());
-        if !self.missing.is_empty() {
-            out.push_str(&format!(
-                "\n{} episodes not run yet (the first: {}).\n",
+    /// The title and the sentence under it.
+    pub fn title(&self) -> (String, String) {
+        (
+            format!("Suite {} (rco {})", self.suite, self.rco_version),
+            "Mean ± std (n − 1) over seeds of the per-seed mean over the routes; IS in 0..1, \
+             AS in m/s."
+                .to_owned(),
+        )
+    }
+
+    /// The tables: the main one, per km, per route, and the step-limit Δs when the suite has
+    /// step limits.
+    pub fn tables(&self) -> Vec<Table> {
+        let mut out = vec![self.main_table(), self.usage_table(), self.routes_table()];
+        out.extend(super::step_limit::table(self));
+        out
+    }
+
+    /// The missing and failed episodes, as lines.
+    pub fn notes(&self) -> (Option<String>, &[(String, String)]) {
+        let missing = (!self.missing.is_empty()).then(|| {
+            format!(
+                "{} episodes not run yet (the first: {}).",
                 self.missing.len(),
                 self.missing[0]
-            ));
+            )
+        });
+        (missing, &self.failures)
+    }
+
+    /// The tables as Markdown, with the missing and failed episodes under them.
+    pub fn markdown(&self) -> String {
+        let (title, note) = self.title();
+        let mut out = format!("# {title}\n\n{note}\n\n");
+        for t in self.tables() {
+            out.push_str(&t.markdown());
         }
-        if !self.failures.is_empty() {
+        let (missing, failures) = self.notes();
+        if let Some(m) = missing {
+            out.push_str(&format!("\n{m}\n"));
+        }
+        if !failures.is_empty() {
             out.push_str("\nFailed episodes:\n\n");
-            for (id, why) in &self.failures {
+            for (id, why) in failures {
                 out.push_str(&format!("- `{id}`: {why}\n"));
             }
         }
         out
     }
 
+    fn main_table(&self) -> Table {
+        let header = [
+            "route set",
+            "agent",
+            "deficit",
+            "configuration",
+            "episodes",
+            "DS",
+            "RC",
+            "IS",
+            "AS",
+            "DS (deficit excl.)",
+        ];
+        let rows = self
+            .rows
+            .iter()
+            .map(|r| {
+                let episodes = if r.failed > 0 {
+                    format!("{}/{} ({} failed)", r.finished, r.expected, r.failed)
+                } else {
+                    format!("{}/{}", r.finished, r.expected)
+                };
+                vec![
+                    r.route_set.as_str().into(),
+                    r.agent.as_str().into(),
+                    r.deficit.as_str().into(),
+                    r.configuration.as_str().into(),
+                    Cell {
+                        text: episodes,
+                        links: r.links.clone(),
+                    },
+                    r.ds.text(2).into(),
+                    r.rc.text(2).into(),
+                    r.is.text(3).into(),
+                    r.as_mps.text(2).into(),
+                    r.ds_deficit_excluded.text(2).into(),
+                ]
+            })
+            .collect();
+        Table {
+            heading: None,
+            note: None,
+            header: header.map(str::to_owned).to_vec(),
+            rows,
+        }
+    }
+
     /// Infractions per km by kind, LLM-RCO's plans and the LLM's use per km, per row.
-    fn usage_markdown(&self) -> String {
+    fn usage_table(&self) -> Table {
         let kinds: std::collections::BTreeSet<&str> = self
             .rows
             .iter()
             .flat_map(|r| r.usage.infractions_per_km.keys().map(String::as_str))
             .collect();
-        let mut out = String::from(
-            "\n## Per km\n\nInfractions per km driven by kind, LLM-RCO's plans per km, and \
-             the LLM's requests, tokens and cost per km (— where none answered).\n\n",
-        );
-        out.push_str("| route set | agent | deficit | configuration | km |");
-        for k in &kinds {
-            out.push_str(&format!(" {k} |"));
-        }
-        out.push_str(" plans/km | LLM requests/km | tokens/km | USD/km |\n|---|---|---|---|---|");
-        out.push_str(&"---|".repeat(kinds.len() + 4));
-        out.push('\n');
+        let mut header: Vec<String> = ["route set", "agent", "deficit", "configuration", "km"]
+            .map(str::to_owned)
+            .to_vec();
+        header.extend(kinds.iter().map(|k| (*k).to_owned()));
+        header.extend(["plans/km", "LLM requests/km", "tokens/km", "USD/km"].map(str::to_owned));
         let opt = |v: Option<f64>, d: usize| v.map_or("—".to_owned(), |v| format!("{v:.d$}"));
-        for r in &self.rows {
-            let u = &r.usage;
-            out.push_str(&format!(
-                "| {} | {} | {} | {} | {:.2} |",
-                r.route_set, r.agent, r.deficit, r.configuration, u.km_driven
-            ));
-            for k in &kinds {
-                let v = u.infractions_per_km.get(*k).copied().unwrap_or(0.0);
-                out.push_str(&format!(" {v:.3} |"));
-            }
-            out.push_str(&format!(
-                " {} | {} | {} | {} |\n",
-                opt(u.rco_plans_per_km, 2),
-                opt(u.llm_requests_per_km, 2),
-                opt(u.llm_tokens_per_km, 0),
-                opt(u.llm_cost_usd_per_km, 4)
-            ));
+        let rows = self
+            .rows
+            .iter()
+            .map(|r| {
+                let u = &r.usage;
+                let mut row: Vec<Cell> = vec![
+                    r.route_set.as_str().into(),
+                    r.agent.as_str().into(),
+                    r.deficit.as_str().into(),
+                    r.configuration.as_str().into(),
+                    format!("{:.2}", u.km_driven).into(),
+                ];
+                for k in &kinds {
+                    let v = u.infractions_per_km.get(*k).copied().unwrap_or(0.0);
+                    row.push(format!("{v:.3}").into());
+                }
+                row.extend([
+                    opt(u.rco_plans_per_km, 2).into(),
+                    opt(u.llm_requests_per_km, 2).into(),
+                    opt(u.llm_tokens_per_km, 0).into(),
+                    opt(u.llm_cost_usd_per_km, 4).into(),
+                ]);
+                row
+            })
+            .collect();
+        Table {
+            heading: Some("Per km".into()),
+            note: Some(
+                "Infractions per km driven by kind, LLM-RCO's plans per km, and the LLM's \
+                 requests, tokens and cost per km (— where none answered)."
+                    .into(),
+            ),
+            header,
+            rows,
         }
-        out
     }
 
     /// DS, RC and IS per route.
-    fn routes_markdown(&self) -> String {
-        let mut out = String::from(
-            "\n## Per route\n\n| route set | route | agent | deficit | configuration | seeds | DS | RC | IS |\n\
-             |---|---|---|---|---|---|---|---|---|\n",
-        );
-        for r in &self.routes {
-            out.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                r.route_set,
-                r.route,
-                r.agent,
-                r.deficit,
-                r.configuration,
-                r.seeds,
-                r.ds.text(2),
-                r.rc.text(2),
-                r.is.text(3)
-            ));
+    fn routes_table(&self) -> Table {
+        let header = [
+            "route set",
+            "route",
+            "agent",
+            "deficit",
+            "configuration",
+            "seeds",
+            "DS",
+            "RC",
+            "IS",
+        ];
+        let rows = self
+            .routes
+            .iter()
+            .map(|r| {
+                vec![
+                    r.route_set.as_str().into(),
+                    r.route.as_str().into(),
+                    r.agent.as_str().into(),
+                    r.deficit.as_str().into(),
+                    r.configuration.as_str().into(),
+                    Cell {
+                        text: r.seeds.to_string(),
+                        links: r.links.clone(),
+                    },
+                    r.ds.text(2).into(),
+                    r.rc.text(2).into(),
+                    r.is.text(3).into(),
+                ]
+            })
+            .collect();
+        Table {
+            heading: Some("Per route".into()),
+            note: None,
+            header: header.map(str::to_owned).to_vec(),
+            rows,
         }
-        out
     }
 
     /// The table as CSV (empty cells where a value is missing).
@@ -433,7 +549,8 @@ impl Report {
     }
 
     /// Writes `report.md`, `report.csv` and `report.json` into `dir`, atomically (the charts
-    /// are [`super::write_charts`]).
+    /// are [`super::write_charts`]; `report.html`, which embeds them, is
+    /// [`Report::write_html`]).
     ///
     /// # Errors
     /// [`SuiteError::File`].

@@ -242,6 +242,29 @@ impl ResultsDir {
     }
 }
 
+/// Where `--record` keeps an episode's recording, relative to the results folder.
+pub fn recording_path(hash: &str) -> String {
+    format!("recordings/{hash}.rrd")
+}
+
+/// Whether a record is a failure for `--record failures`: it failed, or it finished with an
+/// infraction (a route timeout aside) or a route deviation.
+pub fn is_failure(outcome: RecordOutcome, result: Option<&serde_json::Value>) -> bool {
+    if outcome == RecordOutcome::Failed {
+        return true;
+    }
+    result
+        .and_then(|r| r.get("infractions"))
+        .and_then(serde_json::Value::as_array)
+        .is_some_and(|list| {
+            list.iter().any(|i| {
+                i.get("kind")
+                    .and_then(serde_json::Value::as_str)
+                    .is_some_and(|k| k != "route_timeout")
+            })
+        })
+}
+
 /// Refuses a folder of another suite or rco version.
 fn check_same(root: &Path, found: &Manifest, suite: &str) -> Result<(), SuiteError> {
     if found.suite != suite || found.rco_version != RCO_VERSION {

@@ -35,7 +35,8 @@ enum SuiteCommand {
     },
     /// Run a suite's episodes (or one shard's) into DIR; finished episodes are skipped.
     Run(RunArgs),
-    /// Write DIR's tables (report.md, report.csv, report.json) and print one.
+    /// Write DIR's tables (report.md, report.html, report.csv, report.json) and charts, and
+    /// print one.
     Report {
         /// The results folder of `rco suite run`.
         dir: PathBuf,
@@ -312,6 +313,7 @@ fn report(dir: &Path, format: Format) -> anyhow::Result<()> {
     let r = suite::report(&ResultsDir::at(dir))?;
     r.write(dir)?;
     suite::write_charts(&r, dir)?;
+    r.write_html(dir)?;
     match format {
         Format::Md => print!("{}", r.markdown()),
         Format::Csv => print!("{}", r.csv()),

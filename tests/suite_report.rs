@@ -1,0 +1,262 @@
+//! The report's files on a scripted suite with step limits (no rendering, so fast):
+//! `report.html` parses as XML and holds the very tables of `report.md` cell by cell, its charts
+//! embedded as PNG data URIs equal to the PNG files, nothing fetched from elsewhere; the
+//! step-limit Δs (ΔRC, ΔIS, ΔDS against the limit) hand-computed, negative ones included, in the
+//! table and in `step_limit.png`.
+
+use rco::suite::{self, Episode, EpisodeRunner, Manifest, Outcome, ResultsDir, RunOptions, Suite};
+
+const STEPS: &str = r#"
+name = "steps"
+agents = ["aggressive"]
+seeds = [0, 1]
+
+[[route_sets]]
+name = "set"
+routes = ["downtown_05"]
+
+[deficits]
+classes = ["pedestrian", "bicycle"]
+
+[[configurations]]
+name = "no_deficit"
+
+[[configurations]]
+name = "deficit"
+deficit = true
+
+[[configurations]]
+name = "rco_steps_1"
+deficit = true
+rco = true
+step_limit = 1
+
+[[configurations]]
+name = "rco_steps_5"
+deficit = true
+rco = true
+step_limit = 5
+"#;
+
+/// RC and IS by configuration (seed 1 adds 2 to RC); DS = RC × IS. Against `deficit`
+/// (RC 80, IS 0.75): step limit 1 loses 10 RC and 0.05 IS, step limit 5 gains 10 and 0.15.
+fn scores(e: &Episode) -> (f64, f64) {
+    let (rc, is) = match e.configuration.as_str() {
+        "no_deficit" => (100.0, 1.0),
+        "deficit" => (80.0, 0.75),
+        "rco_steps_1" => (70.0, 0.7),
+        _ => (90.0, 0.9),
+    };
+    let bicycle = if e.deficit_label() == "bicycle" {
+        -5.0
+    } else {
+        0.0
+    };
+    (rc + 2.0 * e.seed as f64 + bicycle, is)
+}
+
+struct Scripted;
+
+impl EpisodeRunner for Scripted {
+    fn run(&self, e: &Episode) -> Outcome {
+        let (rc, is) = scores(e);
+        let infractions = if is < 1.0 {
+            serde_json::json!([{"kind": "collisions_pedestrian", "time": 1.0}])
+        } else {
+            serde_json::json!([])
+        };
+        Outcome::Finished(serde_json::json!({
+            "route_id": e.route,
+            "driving_score": rc * is,
+            "route_completion": rc,
+            "infraction_score": is,
+            "average_speed_mps": 5.0,
+            "driving_score_deficit_excluded": rc,
+            "progress_m": 10.0 * rc,
+            "infractions": infractions,
+            "rco": e.rco.as_ref().map(|_| serde_json::json!({
+                "plans": 2,
+                "speed_control_shares": {"constant_speed": 60.0, "deceleration": 40.0},
+            })),
+        }))
+    }
+}
+
+fn run_steps(root: &std::path::Path) -> (Vec<Episode>, suite::Report) {
+    let s = Suite::parse(STEPS, "steps.toml", None).expect("parses");
+    let e = suite::expand(&s).expect("expands");
+    assert_eq!(e.len(), 2 * (1 + 3 * 2));
+    let dir =
+        ResultsDir::prepare(root, &Manifest::of(&s.file.name, &s.origin, &e)).expect("a folder");
+    let summary = suite::run_suite("steps", &e, &dir, &Scripted, RunOptions::default(), &|_| {})
+        .expect("runs");
+    assert_eq!(summary.finished, e.len());
+    let r = suite::report(&dir).expect("a report");
+    r.write(root).expect("writes");
+    suite::write_charts(&r, root).expect("charts");
+    r.write_html(root).expect("html");
+    (e, r)
+}
+
+fn close(a: Option<f64>, b: f64) -> bool {
+    a.is_some_and(|a| (a - b).abs() < 1e-9)
+}
+
+#[test]
+fn the_step_limit_deltas_are_each_limit_minus_the_deficit_row() {
+    let tmp = tempfile::tempdir().expect("scratch");
+    let (_, r) = run_steps(tmp.path());
+    let d = suite::step_limit_deltas(&r);
+    assert_eq!(d.len(), 4, "two deficits × two limits: {d:?}");
+    let find = |deficit: &str, limit: usize| {
+        d.iter()
+            .find(|x| x.deficit == deficit && x.step_limit == limit)
+            .expect("a delta")
+    };
+    for deficit in ["pedestrian", "bicycle"] {
+        let one = find(deficit, 1);
+        assert_eq!(one.baseline, "deficit");
+        assert!(close(one.d_rc, -10.0), "{one:?}");
+        assert!(close(one.d_is, -0.05), "{one:?}");
+        // DS per seed: (70 + 2s + b) × 0.7 − (80 + 2s + b) × 0.75, the mean over s = 0, 1.
+        let b = if deficit == "bicycle" { -5.0 } else { 0.0 };
+        let ds = (0..2)
+            .map(|s| {
+                let s = f64::from(s);
+                (70.0 + 2.0 * s + b) * 0.7 - (80.0 + 2.0 * s + b) * 0.75
+            })
+            .sum::<f64>()
+            / 2.0;
+        assert!(close(one.d_ds, ds), "{one:?} against {ds}");
+        let five = find(deficit, 5);
+        assert!(close(five.d_rc, 10.0), "{five:?}");
+        assert!(close(five.d_is, 0.15), "{five:?}");
+    }
+    // Ordered by deficit as in the report, then by limit.
+    let order: Vec<(String, usize)> = d
+        .iter()
+        .map(|x| (x.deficit.clone(), x.step_limit))
+        .collect();
+    assert_eq!(
+        order,
+        [
+            ("pedestrian".to_owned(), 1),
+            ("pedestrian".to_owned(), 5),
+            ("bicycle".to_owned(), 1),
+            ("bicycle".to_owned(), 5)
+        ]
+    );
+    let md = std::fs::read_to_string(tmp.path().join("report.md")).expect("report.md");
+    assert!(md.contains("\n## Step limit\n"), "{md}");
+    assert!(
+        md.contains("| set | aggressive | pedestrian | 1 | deficit | -10.00 | -0.050 |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| set | aggressive | bicycle | 5 | deficit | +10.00 | +0.150 |"),
+        "{md}"
+    );
+    // The figure: three panels (ΔRC, ΔIS, ΔDS) for the one route set × agent.
+    let png = std::fs::read(tmp.path().join("step_limit.png")).expect("step_limit.png");
+    let decoder = png::Decoder::new(std::io::Cursor::new(&png));
+    let reader = decoder.read_info().expect("a PNG");
+    let info = reader.info();
+    assert_eq!((info.width, info.height), (1000, 900));
+}
+
+/// The text of an element, its descendants' included.
+fn text_of(node: roxmltree::Node) -> String {
+    node.descendants()
+        .filter(|n| n.is_text())
+        .filter_map(|n| n.text())
+        .collect()
+}
+
+#[test]
+fn the_html_report_holds_the_markdown_tables_and_embeds_its_charts() {
+    let tmp = tempfile::tempdir().expect("scratch");
+    let (_, r) = run_steps(tmp.path());
+    let html = std::fs::read_to_string(tmp.path().join("report.html")).expect("report.html");
+    let doc = roxmltree::Document::parse_with_options(
+        &html,
+        roxmltree::ParsingOptions {
+            allow_dtd: true,
+            ..Default::default()
+        },
+    )
+    .expect("well-formed");
+    let root = doc.root_element();
+    assert_eq!(root.tag_name().name(), "html");
+    let title = root
+        .descendants()
+        .find(|n| n.has_tag_name("h1"))
+        .map(text_of);
+    assert_eq!(title.as_deref(), Some("Suite steps (rco 0.1.0)"));
+    // CSS inline, nothing fetched: no stylesheet link, no script, every image a data URI.
+    assert!(root.descendants().any(|n| n.has_tag_name("style")));
+    assert!(
+        !root
+            .descendants()
+            .any(|n| n.has_tag_name("script") || n.has_tag_name("link"))
+    );
+    let tables: Vec<roxmltree::Node> = root
+        .descendants()
+        .filter(|n| n.has_tag_name("table"))
+        .collect();
+    let expected = r.tables();
+    assert_eq!(tables.len(), expected.len());
+    assert_eq!(expected.len(), 4, "main, per km, per route, step limit");
+    for (node, table) in tables.iter().zip(&expected) {
+        let header: Vec<String> = node
+            .descendants()
+            .filter(|n| n.has_tag_name("th"))
+            .map(text_of)
+            .collect();
+        assert_eq!(header, table.header);
+        let rows: Vec<Vec<String>> = node
+            .descendants()
+            .filter(|n| n.has_tag_name("tr"))
+            .skip(1)
+            .map(|tr| {
+                tr.children()
+                    .filter(|n| n.has_tag_name("td"))
+                    .map(text_of)
+                    .collect()
+            })
+            .collect();
+        let want: Vec<Vec<String>> = table
+            .rows
+            .iter()
+            .map(|row| row.iter().map(|c| c.text.clone()).collect())
+            .collect();
+        assert_eq!(rows, want);
+    }
+    // The Markdown shows the same tables.
+    let md = std::fs::read_to_string(tmp.path().join("report.md")).expect("report.md");
+    for t in &expected {
+        assert!(md.contains(&t.markdown()), "{}", t.markdown());
+    }
+    let images: Vec<(String, String)> = root
+        .descendants()
+        .filter(|n| n.has_tag_name("img"))
+        .map(|n| {
+            (
+                n.attribute("alt").unwrap_or_default().to_owned(),
+                n.attribute("src").unwrap_or_default().to_owned(),
+            )
+        })
+        .collect();
+    let names: Vec<&str> = images.iter().map(|(a, _)| a.as_str()).collect();
+    assert_eq!(names, ["ds.png", "speed_control.png", "step_limit.png"]);
+    for (name, src) in &images {
+        let data = src
+            .strip_prefix("data:image/png;base64,")
+            .unwrap_or_else(|| panic!("{name} is not embedded: {}", &src[..40.min(src.len())]));
+        use base64::Engine as _;
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(data)
+            .expect("base64");
+        let file = std::fs::read(tmp.path().join(name)).expect("the PNG file");
+        assert_eq!(bytes, file, "{name}");
+    }
+}
