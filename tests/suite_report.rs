@@ -106,7 +106,7 @@ fn close(a: Option<f64>, b: f64) -> bool {
 fn the_step_limit_deltas_are_each_limit_minus_the_deficit_row() {
     let tmp = tempfile::tempdir().expect("scratch");
     let (_, r) = run_steps(tmp.path());
-    let d = suite::step_limit_deltas(&r);
+    let d = &r.step_limit;
     assert_eq!(d.len(), 4, "two deficits × two limits: {d:?}");
     let find = |deficit: &str, limit: usize| {
         d.iter()

@@ -56,7 +56,7 @@ pub use runner::{
 };
 pub use shard::{Shard, expected_cost, partition};
 pub use slurm::{SlurmOptions, slurm_script};
-pub use step_limit::{StepDelta, deltas as step_limit_deltas};
+pub use step_limit::{StepDelta, StepRow, deltas as step_limit_deltas};
 pub use store::{
     EpisodeRecord, Manifest, ManifestEntry, RecordOutcome, ResultsDir, is_failure, recording_path,
 };

@@ -21,7 +21,10 @@ pub fn write_charts(report: &Report, dir: &std::path::Path) -> Result<(), SuiteE
     let charts = [
         ("ds.png", ds_chart(report)),
         ("speed_control.png", speed_control_chart(report)),
-        ("step_limit.png", super::step_limit::chart(report)),
+        (
+            "step_limit.png",
+            super::step_limit::chart(&report.step_limit),
+        ),
     ];
     for (name, chart) in charts {
         if let Some(chart) = chart {

@@ -11,6 +11,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use super::SuiteError;
+use super::step_limit::{StepDelta, StepRow};
 use super::store::{
     EpisodeRecord, Manifest, ManifestEntry, RecordOutcome, ResultsDir, is_failure, recording_path,
 };
@@ -133,6 +134,8 @@ pub struct Report {
     pub missing: Vec<String>,
     /// Failed episodes: id and why.
     pub failures: Vec<(String, String)>,
+    /// The step-limit figure's Δs (none without step limits).
+    pub step_limit: Vec<StepDelta>,
 }
 
 const METRICS: [&str; 5] = [
@@ -311,6 +314,22 @@ fn build<'a>(
             row
         })
         .collect();
+    let rows: Vec<Row> = rows;
+    let step_rows: Vec<StepRow> = rows
+        .iter()
+        .map(|r| StepRow {
+            route_set: &r.route_set,
+            agent: &r.agent,
+            deficit: &r.deficit,
+            configuration: &r.configuration,
+            rco: r.rco,
+            step_limit: r.step_limit,
+            rc: r.rc.mean,
+            is: r.is.mean,
+            ds: r.ds.mean,
+        })
+        .collect();
+    let step_limit = super::step_limit::deltas(&step_rows);
     let routes = per_route
         .into_values()
         .map(|(mut r, per_seed)| {
@@ -328,6 +347,7 @@ fn build<'a>(
         routes,
         missing,
         failures,
+        step_limit,
     }
 }
 
@@ -346,7 +366,7 @@ impl Report {
     /// step limits.
     pub fn tables(&self) -> Vec<Table> {
         let mut out = vec![self.main_table(), self.usage_table(), self.routes_table()];
-        out.extend(super::step_limit::table(self));
+        out.extend(super::step_limit::table(&self.step_limit));
         out
     }
 

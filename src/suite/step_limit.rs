@@ -2,11 +2,11 @@
 //! DS minus those of the same route set, agent and deficit without LLM-RCO (the suite's
 //! `deficit` configuration) — the paper's ΔRC, ΔIS and ΔDS against the limit. As a table in
 //! the report and as `step_limit.png`: per route set × agent, a panel per Δ with a group per
-//! limit and a bar per deficit, negative Δs below the zero line.
+//! limit and a bar per deficit, negative Δs below the zero line. The report hands it its
+//! rows' means as [`StepRow`]s (this module sits below `report`).
 
 use serde::Serialize;
 
-use super::report::{Report, Row};
 use super::tables::Table;
 use crate::plot::{BarChart, BarPanel, BarSeries};
 
@@ -33,43 +33,62 @@ pub struct StepDelta {
     pub d_ds: Option<f64>,
 }
 
+/// What the Δs need of a report row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepRow<'a> {
+    /// The route set.
+    pub route_set: &'a str,
+    /// The agent.
+    pub agent: &'a str,
+    /// The deficit's label.
+    pub deficit: &'a str,
+    /// The configuration.
+    pub configuration: &'a str,
+    /// Whether LLM-RCO ran.
+    pub rco: bool,
+    /// Its step limit when set.
+    pub step_limit: Option<usize>,
+    /// Mean RC, IS and DS.
+    pub rc: Option<f64>,
+    /// Mean IS.
+    pub is: Option<f64>,
+    /// Mean DS.
+    pub ds: Option<f64>,
+}
+
 fn delta(a: Option<f64>, b: Option<f64>) -> Option<f64> {
     Some(a? - b?)
 }
 
 /// The Δs of every row with LLM-RCO at a step limit that has a row without LLM-RCO under the
 /// same deficit, ordered by route set, agent and deficit as in the report, then by limit.
-pub fn deltas(report: &Report) -> Vec<StepDelta> {
-    let base = |r: &Row| {
-        report.rows.iter().find(|b| {
+pub fn deltas(rows: &[StepRow]) -> Vec<StepDelta> {
+    let base = |r: &StepRow| {
+        rows.iter().find(|b| {
             !b.rco
                 && b.deficit != "none"
                 && (&b.route_set, &b.agent, &b.deficit) == (&r.route_set, &r.agent, &r.deficit)
         })
     };
     let mut out: Vec<(usize, StepDelta)> = Vec::new();
-    for r in &report.rows {
+    for r in rows {
         let (true, Some(limit)) = (r.rco, r.step_limit) else {
             continue;
         };
         let Some(b) = base(r) else { continue };
-        let first = report
-            .rows
-            .iter()
-            .position(|x| std::ptr::eq(x, b))
-            .unwrap_or(0);
+        let first = rows.iter().position(|x| std::ptr::eq(x, b)).unwrap_or(0);
         out.push((
             first,
             StepDelta {
-                route_set: r.route_set.clone(),
-                agent: r.agent.clone(),
-                deficit: r.deficit.clone(),
-                configuration: r.configuration.clone(),
+                route_set: r.route_set.to_owned(),
+                agent: r.agent.to_owned(),
+                deficit: r.deficit.to_owned(),
+                configuration: r.configuration.to_owned(),
                 step_limit: limit,
-                baseline: b.configuration.clone(),
-                d_rc: delta(r.rc.mean, b.rc.mean),
-                d_is: delta(r.is.mean, b.is.mean),
-                d_ds: delta(r.ds.mean, b.ds.mean),
+                baseline: b.configuration.to_owned(),
+                d_rc: delta(r.rc, b.rc),
+                d_is: delta(r.is, b.is),
+                d_ds: delta(r.ds, b.ds),
             },
         ));
     }
@@ -77,9 +96,8 @@ pub fn deltas(report: &Report) -> Vec<StepDelta> {
     out.into_iter().map(|(_, d)| d).collect()
 }
 
-/// The Δ table, when the report has step limits.
-pub fn table(report: &Report) -> Option<Table> {
-    let d = deltas(report);
+/// The Δ table, when there are Δs.
+pub fn table(d: &[StepDelta]) -> Option<Table> {
     if d.is_empty() {
         return None;
     }
@@ -139,8 +157,7 @@ type Metric = fn(&StepDelta) -> Option<f64>;
 
 /// The figure: per route set × agent, panels ΔRC, ΔIS and ΔDS, a group per step limit, a bar
 /// per deficit.
-pub fn chart(report: &Report) -> Option<BarChart> {
-    let d = deltas(report);
+pub fn chart(d: &[StepDelta]) -> Option<BarChart> {
     let mut panels = Vec::new();
     for key in unique(d.iter().map(|x| x.route_set.as_str())) {
         let of_set: Vec<&StepDelta> = d.iter().filter(|x| x.route_set == key).collect();
