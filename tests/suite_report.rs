@@ -260,3 +260,109 @@ fn the_html_report_holds_the_markdown_tables_and_embeds_its_charts() {
         assert_eq!(bytes, file, "{name}");
     }
 }
+
+/// `rco suite report` on two real 4-s episodes: `results.json` is the leaderboard's
+/// checkpoint shape, each record's keys and values those of its episode's result, the global
+/// record their means, and rco's leaderboard reader accepts it.
+#[test]
+fn the_merged_results_file_is_leaderboard_shaped() {
+    let tmp = tempfile::tempdir().expect("scratch");
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    let suite = tmp.path().join("two.toml");
+    std::fs::write(
+        &suite,
+        format!(
+            "name = \"two\"\nagents = [\"aggressive\", \"cautious\"]\nseeds = [0]\n\
+             [[route_sets]]\nname = \"fixture\"\nroutes = [\"{}\"]\n\
+             [[configurations]]\nname = \"no_deficit\"\n[run]\nmax_game_s = 4.0\n",
+            fixtures.join("doc_short.toml").display()
+        ),
+    )
+    .expect("the suite");
+    let out = tmp.path().join("out");
+    for args in [
+        vec![
+            "suite".as_ref(),
+            "run".as_ref(),
+            suite.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+        vec!["suite".as_ref(), "report".as_ref(), out.as_os_str()],
+    ] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_rco"))
+            .args(args)
+            .output()
+            .expect("rco runs");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let read = |p: std::path::PathBuf| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(&p).expect("reads")).expect("JSON")
+    };
+    let file = read(out.join("results.json"));
+    let manifest = read(out.join("suite.json"));
+    let records = file["_checkpoint"]["records"].as_array().expect("records");
+    assert_eq!(records.len(), 2);
+    assert_eq!(file["_checkpoint"]["progress"], serde_json::json!([2, 2]));
+    let mut ds = Vec::new();
+    for (i, rec) in records.iter().enumerate() {
+        let entry = &manifest["episodes"][i];
+        let hash = entry["hash"].as_str().expect("a hash");
+        let episode = read(out.join("episodes").join(format!("{hash}.json")));
+        let res = &episode["result"];
+        assert_eq!(rec["index"], i);
+        assert!(
+            rec["route_id"]
+                .as_str()
+                .is_some_and(|id| id.starts_with("RouteScenario_")),
+            "{}",
+            rec["route_id"]
+        );
+        assert_eq!(rec["status"], res["status"]);
+        assert_eq!(rec["scores"]["score_composed"], res["driving_score"]);
+        assert_eq!(rec["scores"]["score_route"], res["route_completion"]);
+        assert_eq!(rec["scores"]["score_penalty"], res["infraction_score"]);
+        assert_eq!(rec["meta"]["route_length"], res["route_length_m"]);
+        assert_eq!(rec["meta"]["duration_game"], res["game_time_s"]);
+        let kinds = rec["infractions"].as_object().expect("by kind");
+        assert_eq!(kinds.len(), 9);
+        for (kind, list) in kinds {
+            let n = res["infractions"]
+                .as_array()
+                .expect("a list")
+                .iter()
+                .filter(|x| x["kind"] == kind.as_str())
+                .count();
+            assert_eq!(list.as_array().map(Vec::len), Some(n), "{kind}");
+        }
+        assert_eq!(rec["rco"]["episode_id"], entry["id"]);
+        assert_eq!(rec["rco"]["episode_hash"], hash);
+        assert_eq!(rec["rco"]["route_id"], "doc_short");
+        ds.push(res["driving_score"].as_f64().expect("DS"));
+    }
+    let global = &file["_checkpoint"]["global_record"];
+    let mean = ds.iter().sum::<f64>() / 2.0;
+    assert!((global["scores"]["score_composed"].as_f64().expect("a mean") - mean).abs() < 1e-9);
+    assert!(global["scores_std_dev"]["score_composed"].is_f64());
+    assert_eq!(global["index"], -1);
+    assert_eq!(file["values"][0], format!("{mean:.3}"));
+    assert_eq!(file["labels"][0], "Avg. driving score");
+    assert_eq!(file["entry_status"], "Finished with agent errors");
+    assert_eq!(file["rco"]["suite"], "two");
+    // rco's reader of leaderboard files (Python's standard library) accepts it.
+    let py = std::env::var("RCO_PYTHON").unwrap_or_else(|_| "python3".into());
+    match std::process::Command::new(&py)
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/read-leaderboard-results"
+        ))
+        .arg(out.join("results.json"))
+        .output()
+    {
+        Ok(o) => assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr)),
+        Err(e) => {
+            assert!(std::env::var_os("CI").is_none(), "no Python under CI");
+            eprintln!("skipped the reader: no Python ({e})");
+        }
+    }
+}

@@ -81,10 +81,6 @@ impl RouteRecord {
         format!("RouteScenario_{}", self.scenario_index)
     }
 
-    fn count(&self, kind: InfractionKind) -> usize {
-        self.infractions.iter().filter(|i| i.kind == kind).count()
-    }
-
     /// The record as the leaderboard's `save_record` writes it, rco's extras under `rco`.
     pub fn leaderboard(&self, index: usize) -> Value {
         let mut infractions = serde_json::Map::new();
@@ -123,20 +119,27 @@ impl RouteRecord {
     }
 }
 
-/// The three scores of a record, in the leaderboard's names.
-fn scores_of(r: &RouteRecord) -> [(&'static str, f64); 3] {
-    [
-        ("score_route", r.scores.route_completion),
-        ("score_penalty", r.scores.infraction_score),
-        ("score_composed", r.scores.driving_score),
-    ]
-}
+/// The three score keys of a record, in the leaderboard's order.
+const SCORE_KEYS: [&str; 3] = ["score_route", "score_penalty", "score_composed"];
 
 /// The global record as the leaderboard's `compute_global_statistics(total)` makes it: scores
 /// summed and divided by the total, their sample standard deviations (`"NaN"` for one route),
 /// infractions as the sum over routes of each route's count per km driven on it, and the
 /// non-completed routes under `meta.exceptions`.
 pub fn global_record(records: &[RouteRecord]) -> Value {
+    let shaped: Vec<Value> = records
+        .iter()
+        .enumerate()
+        .map(|(i, r)| r.leaderboard(i))
+        .collect();
+    global_record_of(&shaped)
+}
+
+/// [`global_record`] of records already in the leaderboard's shape (as
+/// [`RouteRecord::leaderboard`] writes them, or read back from a results file): what the
+/// leaderboard itself reads of them — `route_id`, `status`, `scores`, the length of each
+/// `infractions` list and `meta.route_length`.
+pub fn global_record_of(records: &[Value]) -> Value {
     let total = records.len();
     let mut scores = serde_json::Map::new();
     let mut std_dev = serde_json::Map::new();
@@ -145,46 +148,49 @@ pub fn global_record(records: &[RouteRecord]) -> Value {
         // With no record the leaderboard leaves its list defaults.
         infractions.insert(k.key().to_owned(), json!([]));
     }
+    let status = |r: &Value| r["status"].as_str().unwrap_or_default().to_owned();
     let exceptions: Vec<Value> = records
         .iter()
         .enumerate()
-        .filter(|(_, r)| r.status != "Completed")
-        .map(|(i, r)| json!([r.leaderboard_id(), i, r.status]))
+        .filter(|(_, r)| status(r) != "Completed")
+        .map(|(i, r)| json!([r["route_id"], i, status(r)]))
         .collect();
+    let score = |r: &Value, key: &str| r["scores"][key].as_f64().unwrap_or(0.0);
     if total > 0 {
-        for (j, (key, _)) in scores_of(&records[0]).iter().enumerate() {
-            let values: Vec<f64> = records.iter().map(|r| scores_of(r)[j].1).collect();
+        for key in SCORE_KEYS {
+            let values: Vec<f64> = records.iter().map(|r| score(r, key)).collect();
             let mean = values.iter().sum::<f64>() / total as f64;
-            scores.insert((*key).to_owned(), json!(mean));
+            scores.insert(key.to_owned(), json!(mean));
             let sd = if total == 1 {
                 json!("NaN")
             } else {
                 let ss: f64 = values.iter().map(|v| (v - mean).powi(2)).sum();
                 json!((ss / (total - 1) as f64).sqrt())
             };
-            std_dev.insert((*key).to_owned(), sd);
+            std_dev.insert(key.to_owned(), sd);
         }
         for k in INFRACTION_KEYS {
             let rate: f64 = records
                 .iter()
                 .map(|r| {
                     // The late official version's `/ 100` (score_route is a percentage).
-                    let km =
-                        (r.scores.route_completion / 100.0 * r.route_length_m / 1000.0).max(0.001);
-                    r.count(k) as f64 / km
+                    let length = r["meta"]["route_length"].as_f64().unwrap_or(0.0);
+                    let km = (score(r, "score_route") / 100.0 * length / 1000.0).max(0.001);
+                    let count = r["infractions"][k.key()].as_array().map_or(0, Vec::len);
+                    count as f64 / km
                 })
                 .sum();
             infractions.insert(k.key().to_owned(), json!(rate));
         }
     } else {
-        for key in ["score_route", "score_penalty", "score_composed"] {
+        for key in SCORE_KEYS {
             scores.insert(key.to_owned(), json!(0));
         }
     }
     let mut global = json!({
         "index": -1,
         "route_id": -1,
-        "status": if records.iter().all(|r| r.status == "Completed") { "Completed" } else { "Failed" },
+        "status": if records.iter().all(|r| status(r) == "Completed") { "Completed" } else { "Failed" },
         "infractions": infractions,
         "scores": scores,
         "meta": {"exceptions": exceptions},
@@ -216,10 +222,10 @@ fn values_of(global: &Value) -> Vec<String> {
 /// The entry status and eligibility: `Crashed` (not eligible) when a route was stopped by
 /// something other than the agent, as the leaderboard leaves a crashed run; else `Finished`,
 /// or `Finished with agent errors` when a status names the agent.
-fn entry_status(records: &[RouteRecord]) -> (&'static str, bool) {
-    if records.iter().any(|r| r.status == CRASHED) {
+fn entry_status(statuses: &[&str]) -> (&'static str, bool) {
+    if statuses.contains(&CRASHED) {
         ("Crashed", false)
-    } else if records.iter().any(|r| r.status.contains("Agent")) {
+    } else if statuses.iter().any(|s| s.contains("Agent")) {
         ("Finished with agent errors", true)
     } else {
         ("Finished", true)
@@ -228,16 +234,36 @@ fn entry_status(records: &[RouteRecord]) -> (&'static str, bool) {
 
 /// The leaderboard results file of some records, with `extra` (rco's result) under `rco`.
 pub fn results_file(records: &[RouteRecord], extra: Value) -> Value {
+    let shaped: Vec<Value> = records
+        .iter()
+        .enumerate()
+        .map(|(i, r)| r.leaderboard(i))
+        .collect();
+    let sensors = records
+        .first()
+        .map(|r| r.sensors.clone())
+        .unwrap_or_default();
+    results_file_of(shaped, json!(sensors), extra)
+}
+
+/// [`results_file`] of records already in the leaderboard's shape (their `index` as given),
+/// with the `sensors` icons and `extra` under `rco`: how `rco suite report` merges the
+/// episodes of a suite into one file.
+pub fn results_file_of(records: Vec<Value>, sensors: Value, extra: Value) -> Value {
     let n = records.len();
-    let global = global_record(records);
-    let (status, eligible) = entry_status(records);
+    let global = global_record_of(&records);
+    let statuses: Vec<&str> = records
+        .iter()
+        .map(|r| r["status"].as_str().unwrap_or_default())
+        .collect();
+    let (status, eligible) = entry_status(&statuses);
     json!({
         "_checkpoint": {
-            "records": records.iter().enumerate().map(|(i, r)| r.leaderboard(i)).collect::<Vec<_>>(),
+            "records": records,
             "progress": [n, n],
             "global_record": global,
         },
-        "sensors": records.first().map(|r| r.sensors.clone()).unwrap_or_default(),
+        "sensors": sensors,
         "values": values_of(&global),
         "labels": LABELS,
         "entry_status": status,

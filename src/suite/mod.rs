@@ -19,6 +19,7 @@
 //! | `tables` | a table as data (cells with links), as Markdown and as HTML |
 //! | `html` | `report.html`: the same tables, inline CSS, the charts embedded |
 //! | `step_limit` | the step-limit figure: ΔRC, ΔIS, ΔDS against the limit, table and chart |
+//! | `leaderboard` | `results.json`: every episode's leaderboard record and the global record |
 //! | `plots` | the report's charts: DS, speed-control shares, the step-limit Δs |
 //! | `tally` | per-km figures of a row: infractions by kind, plans, LLM requests, tokens, cost |
 //! | `slurm` | the sbatch array script |
@@ -30,6 +31,7 @@ mod expand;
 mod file;
 mod html;
 mod k8s;
+mod leaderboard;
 mod merge;
 mod plots;
 mod report;
@@ -47,6 +49,7 @@ pub use file::{
     Suite, SuiteFile, schema,
 };
 pub use k8s::{K8sOptions, dns_label, k8s_job};
+pub use leaderboard::results_file;
 pub use merge::{MergeSummary, merge};
 pub use plots::{CHARTS, write_charts};
 pub use report::{Report, RouteRow, Row, Stat, report};

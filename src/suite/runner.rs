@@ -69,8 +69,9 @@ fn error_chain(e: &dyn std::error::Error) -> String {
     text
 }
 
-/// A finished episode's outcome: its result without LLM-RCO's per-tick trace; an interrupted
-/// one is [`Outcome::Interrupted`].
+/// A finished episode's outcome: its result without LLM-RCO's per-tick trace, with its
+/// leaderboard record and sensor icons under `leaderboard`; an interrupted one is
+/// [`Outcome::Interrupted`].
 pub fn closed_loop_outcome(result: &RunResult) -> Outcome {
     if result.end_reason == EndReason::Interrupted {
         return Outcome::Interrupted;
@@ -79,6 +80,16 @@ pub fn closed_loop_outcome(result: &RunResult) -> Outcome {
         Ok(mut value) => {
             if let Some(rco) = value.get_mut("rco").and_then(|r| r.as_object_mut()) {
                 rco.remove("trace");
+            }
+            // The leaderboard's record of the route, for the suite's merged results file.
+            if let (Some(record), Some(map)) = (&result.record, value.as_object_mut()) {
+                map.insert(
+                    "leaderboard".into(),
+                    serde_json::json!({
+                        "record": record.leaderboard(0),
+                        "sensors": record.sensors,
+                    }),
+                );
             }
             Outcome::Finished(value)
         }

@@ -35,8 +35,8 @@ enum SuiteCommand {
     },
     /// Run a suite's episodes (or one shard's) into DIR; finished episodes are skipped.
     Run(RunArgs),
-    /// Write DIR's tables (report.md, report.html, report.csv, report.json) and charts, and
-    /// print one.
+    /// Write DIR's tables (report.md, report.html, report.csv, report.json), charts and the
+    /// leaderboard-shaped results.json, and print one.
     Report {
         /// The results folder of `rco suite run`.
         dir: PathBuf,
@@ -310,10 +310,18 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
 }
 
 fn report(dir: &Path, format: Format) -> anyhow::Result<()> {
-    let r = suite::report(&ResultsDir::at(dir))?;
+    let results = ResultsDir::at(dir);
+    let r = suite::report(&results)?;
     r.write(dir)?;
     suite::write_charts(&r, dir)?;
     r.write_html(dir)?;
+    if let Some(manifest) = results.manifest()? {
+        let file = suite::results_file(&manifest, &results.records()?);
+        let text = rco::metrics::results::results_text(&file);
+        let path = dir.join("results.json");
+        rco::files::write_atomic(&path, text.as_bytes())
+            .with_context(|| format!("{}", path.display()))?;
+    }
     match format {
         Format::Md => print!("{}", r.markdown()),
         Format::Csv => print!("{}", r.csv()),
