@@ -277,3 +277,45 @@ fn the_kubernetes_manifest_is_an_indexed_job() {
         "{err}"
     );
 }
+
+/// `rco suite run --jobs N`: with several workers llvmpipe is held to each worker's thread
+/// (`LP_NUM_THREADS=0` in the process the workers run in) unless the user set it; one worker
+/// leaves the environment alone. An empty shard, so nothing renders.
+#[test]
+fn several_workers_hold_llvmpipe_to_their_threads() {
+    let tmp = tempfile::tempdir().expect("scratch");
+    let suite = tmp.path().join("one.toml");
+    std::fs::write(
+        &suite,
+        "name = \"one\"\nagents = [\"aggressive\"]\nseeds = [0]\n[[route_sets]]\n\
+         name = \"s\"\nroutes = [\"downtown_05\"]\n[[configurations]]\nname = \"no_deficit\"\n",
+    )
+    .expect("the suite");
+    let run = |jobs: &str, user: Option<&str>| -> (serde_json::Value, String) {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_rco"));
+        c.args(["suite", "run"])
+            .arg(&suite)
+            .arg("--out")
+            .arg(tmp.path().join("out"))
+            .args(["--shard", "1/2", "--jobs", jobs]);
+        match user {
+            Some(v) => c.env("LP_NUM_THREADS", v),
+            None => c.env_remove("LP_NUM_THREADS"),
+        };
+        let o = c.output().expect("rco runs");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (
+            serde_json::from_slice(&o.stdout).expect("a JSON summary"),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (two, said) = run("2", None);
+    assert_eq!(two["in_shard"], 0);
+    assert_eq!(two["lp_num_threads"], "0");
+    assert!(said.contains("2 worker(s) (LP_NUM_THREADS=0)"), "{said}");
+    let (theirs, _) = run("2", Some("4"));
+    assert_eq!(theirs["lp_num_threads"], "4", "the user's value stays");
+    let (one, said) = run("1", None);
+    assert!(one["lp_num_threads"].is_null(), "{one}");
+    assert!(!said.contains("LP_NUM_THREADS"), "{said}");
+}

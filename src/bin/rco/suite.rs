@@ -82,8 +82,8 @@ struct RunArgs {
     /// The number of shards when the index comes from JOB_COMPLETION_INDEX (Kubernetes).
     #[arg(long)]
     shard_count: Option<u32>,
-    /// Episodes at once, each on its own thread with its own GL context (set LP_NUM_THREADS=0
-    /// to hold llvmpipe to each worker's thread).
+    /// Episodes at once, each on its own thread with its own GL context; with more than one,
+    /// LP_NUM_THREADS=0 is set (unless already set) to hold llvmpipe to each worker's thread.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
     /// Run episodes whose record says they failed again.
@@ -263,7 +263,22 @@ fn shard_of(args: &RunArgs) -> anyhow::Result<Shard> {
     Ok(Shard::ALL)
 }
 
+/// With several workers, holds llvmpipe to each worker's own thread (`LP_NUM_THREADS=0`: it
+/// rasterises in the calling thread, one thread per worker) unless the user set it; returns
+/// the value the workers run with.
+fn hold_llvmpipe(jobs: usize) -> Option<String> {
+    const VAR: &str = "LP_NUM_THREADS";
+    if jobs > 1 && std::env::var_os(VAR).is_none() {
+        // SAFETY: called on the main thread before any other thread of this process starts
+        // (the workers, the signal flags and the GL contexts all come later), so nothing reads
+        // the environment concurrently.
+        unsafe { std::env::set_var(VAR, "0") };
+    }
+    std::env::var(VAR).ok()
+}
+
 fn run(args: RunArgs) -> anyhow::Result<()> {
+    let lp_num_threads = hold_llvmpipe(args.jobs);
     let shard = shard_of(&args)?;
     let (s, episodes) = load(&args.suite)?;
     let manifest = suite::Manifest::of(&s.file.name, &s.origin, &episodes);
@@ -273,12 +288,16 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
         interrupt: Some(interrupts.flag()),
     };
     eprintln!(
-        "rco suite run {}: {} episodes, shard {}/{}, {} worker(s), into {}",
+        "rco suite run {}: {} episodes, shard {}/{}, {} worker(s){}, into {}",
         s.file.name,
         episodes.len(),
         shard.index,
         shard.count,
         args.jobs.max(1),
+        lp_num_threads
+            .as_deref()
+            .map(|v| format!(" (LP_NUM_THREADS={v})"))
+            .unwrap_or_default(),
         args.out.display()
     );
     let options = RunOptions {
@@ -301,7 +320,9 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
     if tty {
         eprintln!();
     }
-    println!("{}", serde_json::to_string_pretty(&summary)?);
+    let mut printed = serde_json::to_value(&summary)?;
+    printed["lp_num_threads"] = serde_json::json!(lp_num_threads);
+    println!("{}", serde_json::to_string_pretty(&printed)?);
     if let Some(code) = interrupts.exit_code() {
         eprintln!("rco suite run: interrupted; rerun the same command to go on");
         std::process::exit(code);
