@@ -366,3 +366,103 @@ fn the_merged_results_file_is_leaderboard_shaped() {
         }
     }
 }
+
+/// Which recordings `--record failures` keeps: failed episodes and ones with an infraction
+/// other than a route timeout; `all` every one, `none` none.
+#[test]
+fn the_record_policy_keeps_failures_and_infractions() {
+    use suite::RecordPolicy;
+    let with = |kind: &str| {
+        Outcome::Finished(serde_json::json!({"infractions": [{"kind": kind, "time": 1.0}]}))
+    };
+    let clean = Outcome::Finished(serde_json::json!({"infractions": []}));
+    let failed = Outcome::Failed("no world".into());
+    let f = RecordPolicy::Failures;
+    assert!(f.keeps(&with("collisions_pedestrian")));
+    assert!(f.keeps(&with("red_light")));
+    assert!(f.keeps(&failed));
+    assert!(!f.keeps(&with("route_timeout")));
+    assert!(!f.keeps(&clean));
+    assert!(RecordPolicy::All.keeps(&clean));
+    assert!(!RecordPolicy::None.keeps(&failed));
+    assert!(!RecordPolicy::All.keeps(&Outcome::Interrupted));
+}
+
+/// `rco suite run --record all` on two real 4-s episodes keeps a recording per episode and the
+/// report links each row's and each route's episodes to them (relative links, in report.md and
+/// report.html); `--record failures` on the same clean episodes keeps none and links none.
+#[test]
+fn recordings_are_kept_by_policy_and_linked_from_the_report() {
+    let tmp = tempfile::tempdir().expect("scratch");
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    let suite = tmp.path().join("rec.toml");
+    std::fs::write(
+        &suite,
+        format!(
+            "name = \"rec\"\nagents = [\"aggressive\"]\nseeds = [0, 1]\n\
+             [[route_sets]]\nname = \"fixture\"\nroutes = [\"{}\"]\n\
+             [[configurations]]\nname = \"no_deficit\"\n[run]\nmax_game_s = 3.0\n",
+            fixtures.join("doc_short.toml").display()
+        ),
+    )
+    .expect("the suite");
+    let rco = |args: &[&std::ffi::OsStr]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_rco"))
+            .args(args)
+            .output()
+            .expect("rco runs");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let all = tmp.path().join("all");
+    rco(&[
+        "suite".as_ref(),
+        "run".as_ref(),
+        suite.as_os_str(),
+        "--out".as_ref(),
+        all.as_os_str(),
+        "--record".as_ref(),
+        "all".as_ref(),
+    ]);
+    rco(&["suite".as_ref(), "report".as_ref(), all.as_os_str()]);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(all.join("suite.json")).expect("reads"))
+            .expect("JSON");
+    let md = std::fs::read_to_string(all.join("report.md")).expect("report.md");
+    let html = std::fs::read_to_string(all.join("report.html")).expect("report.html");
+    for (seed, e) in manifest["episodes"]
+        .as_array()
+        .expect("episodes")
+        .iter()
+        .enumerate()
+    {
+        let href = format!("recordings/{}.rrd", e["hash"].as_str().expect("a hash"));
+        let size = std::fs::metadata(all.join(&href)).map(|m| m.len());
+        assert!(size.as_ref().is_ok_and(|n| *n > 1000), "{href}: {size:?}");
+        assert!(
+            md.contains(&format!("[doc_short/seed{seed}]({href})")),
+            "{md}"
+        );
+        assert!(md.contains(&format!("[seed{seed}]({href})")), "{md}");
+        assert!(
+            html.contains(&format!("<a href=\"{href}\">doc_short/seed{seed}</a>")),
+            "{html}"
+        );
+    }
+    let failures = tmp.path().join("failures");
+    rco(&[
+        "suite".as_ref(),
+        "run".as_ref(),
+        suite.as_os_str(),
+        "--out".as_ref(),
+        failures.as_os_str(),
+        "--record".as_ref(),
+        "failures".as_ref(),
+    ]);
+    rco(&["suite".as_ref(), "report".as_ref(), failures.as_os_str()]);
+    let kept = std::fs::read_dir(failures.join("recordings"))
+        .map(|d| d.count())
+        .unwrap_or(0);
+    assert_eq!(kept, 0, "clean episodes keep no recording");
+    let md = std::fs::read_to_string(failures.join("report.md")).expect("report.md");
+    assert!(!md.contains("recordings/"), "{md}");
+}

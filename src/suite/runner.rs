@@ -4,7 +4,9 @@
 //! A failure to start, a fault or a panic is that episode's failed record, never the suite's
 //! end; an interrupted episode (SIGINT/SIGTERM) writes nothing, so a rerun runs it again, and
 //! no further episodes start. The runner behind the trait is the closed loop; tests give a
-//! scripted one.
+//! scripted one. With `--record`, the closed loop saves each episode's Rerun recording as
+//! `recordings/<hash>.rrd` in the results folder and keeps all of them, or only those of
+//! failed episodes and episodes with infractions ([`super::is_failure`]).
 
 use std::panic::AssertUnwindSafe;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -37,11 +39,44 @@ pub trait EpisodeRunner: Sync {
     fn run(&self, episode: &Episode) -> Outcome;
 }
 
+/// Which episodes keep their Rerun recording (`rco suite run --record`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RecordPolicy {
+    /// None is recorded.
+    #[default]
+    None,
+    /// Every episode is recorded; the recording is kept when the episode failed or had an
+    /// infraction (a route timeout aside).
+    Failures,
+    /// Every episode's recording is kept.
+    All,
+}
+
+impl RecordPolicy {
+    /// Whether an episode's recording stays, by its outcome.
+    pub fn keeps(self, outcome: &Outcome) -> bool {
+        match (self, outcome) {
+            (Self::None, _) | (_, Outcome::Interrupted) => false,
+            (Self::All, _) => true,
+            (Self::Failures, Outcome::Failed(_)) => true,
+            (Self::Failures, Outcome::Finished(v)) => {
+                super::store::is_failure(RecordOutcome::Finished, Some(v))
+            }
+        }
+    }
+}
+
 /// The closed loop (`rco::closed_loop::run`), with the command line's interrupt flag.
 #[derive(Debug, Clone, Default)]
 pub struct ClosedLoopRunner {
     /// Set by SIGINT/SIGTERM: the running episodes stop after their tick.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Which recordings to keep.
+    pub record: RecordPolicy,
+    /// The results folder the recordings go into (`recordings/<hash>.rrd`); none: no
+    /// recordings whatever the policy.
+    pub results: Option<std::path::PathBuf>,
 }
 
 impl EpisodeRunner for ClosedLoopRunner {
@@ -51,10 +86,31 @@ impl EpisodeRunner for ClosedLoopRunner {
             Err(e) => return Outcome::Failed(e.to_string()),
         };
         config.interrupt = self.interrupt.clone();
-        match crate::closed_loop::run(&config, |_, _, _| {}) {
+        let recording = match (&self.results, self.record) {
+            (Some(root), RecordPolicy::Failures | RecordPolicy::All) => {
+                let path = root.join(super::store::recording_path(&episode.hash));
+                if let Some(dir) = path.parent()
+                    && let Err(e) = std::fs::create_dir_all(dir)
+                {
+                    return Outcome::Failed(format!("creating {}: {e}", dir.display()));
+                }
+                config.record.path = Some(path.clone());
+                Some(path)
+            }
+            _ => None,
+        };
+        let outcome = match crate::closed_loop::run(&config, |_, _, _| {}) {
             Ok(result) => closed_loop_outcome(&result),
             Err(e) => Outcome::Failed(error_chain(&e)),
+        };
+        if let Some(path) = recording
+            && !self.record.keeps(&outcome)
+            && let Err(e) = std::fs::remove_file(&path)
+            && e.kind() != std::io::ErrorKind::NotFound
+        {
+            log::warn!("{}: not removed: {e}", path.display());
         }
+        outcome
     }
 }
 

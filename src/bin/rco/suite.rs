@@ -89,6 +89,18 @@ struct RunArgs {
     /// Run episodes whose record says they failed again.
     #[arg(long)]
     retry_failed: bool,
+    /// Keep a Rerun recording per episode in DIR/recordings/<hash>.rrd: of every episode
+    /// (all), of failed ones and ones with infractions (failures), or none; the report links
+    /// them.
+    #[arg(long, value_enum, default_value = "none")]
+    record: Record,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Record {
+    None,
+    Failures,
+    All,
 }
 
 #[derive(clap::Args, Debug)]
@@ -286,6 +298,12 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
     let interrupts = Interrupts::install()?;
     let runner = suite::ClosedLoopRunner {
         interrupt: Some(interrupts.flag()),
+        record: match args.record {
+            Record::None => suite::RecordPolicy::None,
+            Record::Failures => suite::RecordPolicy::Failures,
+            Record::All => suite::RecordPolicy::All,
+        },
+        results: Some(args.out.clone()),
     };
     eprintln!(
         "rco suite run {}: {} episodes, shard {}/{}, {} worker(s){}, into {}",
