@@ -35,7 +35,8 @@ enum SuiteCommand {
     },
     /// Run a suite's episodes (or one shard's) into DIR; finished episodes are skipped.
     Run(RunArgs),
-    /// Write DIR's tables (report.md, report.csv, report.json) and print one.
+    /// Write DIR's tables (report.md, report.html, report.csv, report.json), charts and the
+    /// leaderboard-shaped results.json, and print one.
     Report {
         /// The results folder of `rco suite run`.
         dir: PathBuf,
@@ -81,13 +82,25 @@ struct RunArgs {
     /// The number of shards when the index comes from JOB_COMPLETION_INDEX (Kubernetes).
     #[arg(long)]
     shard_count: Option<u32>,
-    /// Episodes at once, each on its own thread with its own GL context (set LP_NUM_THREADS=0
-    /// to hold llvmpipe to each worker's thread).
+    /// Episodes at once, each on its own thread with its own GL context; with more than one,
+    /// LP_NUM_THREADS=0 is set (unless already set) to hold llvmpipe to each worker's thread.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
     /// Run episodes whose record says they failed again.
     #[arg(long)]
     retry_failed: bool,
+    /// Keep a Rerun recording per episode in DIR/recordings/<hash>.rrd: of every episode
+    /// (all), of failed ones and ones with infractions (failures), or none; the report links
+    /// them.
+    #[arg(long, value_enum, default_value = "none")]
+    record: Record,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Record {
+    None,
+    Failures,
+    All,
 }
 
 #[derive(clap::Args, Debug)]
@@ -262,7 +275,22 @@ fn shard_of(args: &RunArgs) -> anyhow::Result<Shard> {
     Ok(Shard::ALL)
 }
 
+/// With several workers, holds llvmpipe to each worker's own thread (`LP_NUM_THREADS=0`: it
+/// rasterises in the calling thread, one thread per worker) unless the user set it; returns
+/// the value the workers run with.
+fn hold_llvmpipe(jobs: usize) -> Option<String> {
+    const VAR: &str = "LP_NUM_THREADS";
+    if jobs > 1 && std::env::var_os(VAR).is_none() {
+        // SAFETY: called on the main thread before any other thread of this process starts
+        // (the workers, the signal flags and the GL contexts all come later), so nothing reads
+        // the environment concurrently.
+        unsafe { std::env::set_var(VAR, "0") };
+    }
+    std::env::var(VAR).ok()
+}
+
 fn run(args: RunArgs) -> anyhow::Result<()> {
+    let lp_num_threads = hold_llvmpipe(args.jobs);
     let shard = shard_of(&args)?;
     let (s, episodes) = load(&args.suite)?;
     let manifest = suite::Manifest::of(&s.file.name, &s.origin, &episodes);
@@ -270,14 +298,24 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
     let interrupts = Interrupts::install()?;
     let runner = suite::ClosedLoopRunner {
         interrupt: Some(interrupts.flag()),
+        record: match args.record {
+            Record::None => suite::RecordPolicy::None,
+            Record::Failures => suite::RecordPolicy::Failures,
+            Record::All => suite::RecordPolicy::All,
+        },
+        results: Some(args.out.clone()),
     };
     eprintln!(
-        "rco suite run {}: {} episodes, shard {}/{}, {} worker(s), into {}",
+        "rco suite run {}: {} episodes, shard {}/{}, {} worker(s){}, into {}",
         s.file.name,
         episodes.len(),
         shard.index,
         shard.count,
         args.jobs.max(1),
+        lp_num_threads
+            .as_deref()
+            .map(|v| format!(" (LP_NUM_THREADS={v})"))
+            .unwrap_or_default(),
         args.out.display()
     );
     let options = RunOptions {
@@ -300,7 +338,9 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
     if tty {
         eprintln!();
     }
-    println!("{}", serde_json::to_string_pretty(&summary)?);
+    let mut printed = serde_json::to_value(&summary)?;
+    printed["lp_num_threads"] = serde_json::json!(lp_num_threads);
+    println!("{}", serde_json::to_string_pretty(&printed)?);
     if let Some(code) = interrupts.exit_code() {
         eprintln!("rco suite run: interrupted; rerun the same command to go on");
         std::process::exit(code);
@@ -309,9 +349,18 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
 }
 
 fn report(dir: &Path, format: Format) -> anyhow::Result<()> {
-    let r = suite::report(&ResultsDir::at(dir))?;
+    let results = ResultsDir::at(dir);
+    let r = suite::report(&results)?;
     r.write(dir)?;
     suite::write_charts(&r, dir)?;
+    r.write_html(dir)?;
+    if let Some(manifest) = results.manifest()? {
+        let file = suite::results_file(&manifest, &results.records()?);
+        let text = rco::metrics::results::results_text(&file);
+        let path = dir.join("results.json");
+        rco::files::write_atomic(&path, text.as_bytes())
+            .with_context(|| format!("{}", path.display()))?;
+    }
     match format {
         Format::Md => print!("{}", r.markdown()),
         Format::Csv => print!("{}", r.csv()),
