@@ -11,9 +11,8 @@ use super::walker::CrossingView;
 use super::{Actor, Motion, Traffic, lights};
 use crate::sim::Simulation;
 use crate::town::compile::HIDDEN_Z_M;
-use crate::town::network::{CROSSWALK_M, Crosswalk, LaneKind, LightState, v2};
+use crate::town::network::{LaneKind, LightState, v2};
 use crate::vehicle::EgoState;
-use crate::vehicle::FRONT_BUMPER_M;
 
 pub(super) const DECISION_DT_S: f64 = 0.05;
 
@@ -336,17 +335,12 @@ impl CrossingView for CrossingState<'_> {
 
     fn may_cross(&self, crosswalk: usize, duration_s: f64) -> bool {
         let cw = &self.net.crosswalks[crosswalk];
-        // A vehicle standing short of the crossing waits for us: people step in front of it
-        // (otherwise a car that yields and a walker that yields wait for each other for ever).
-        let waits = |p: [f64; 2], v: f64| v < STANDING_MPS && !over_crossing(cw, p);
-        // Never step in front of a vehicle that is close and not waiting, whatever the
-        // signal says.
+        // Never step in front of a vehicle that is close, whatever the signal says.
         let close = |p: [f64; 2], v: f64, h: f64| {
             let d = v2::dist(p, cw.centre);
             let toward = v2::dot(v2::sub(cw.centre, p), [h.cos(), h.sin()]) > 0.0;
-            !waits(p, v)
-                && (d < cw.half_length_m + 3.0
-                    || (toward && v > 0.5 && d < cw.half_length_m + 3.0 + 2.5 * v))
+            d < cw.half_length_m + 3.0
+                || (toward && v > 0.5 && d < cw.half_length_m + 3.0 + 2.5 * v)
         };
         let vehicle_close = close(
             [self.ego.x_m, self.ego.y_m],
@@ -375,11 +369,11 @@ impl CrossingView for CrossingState<'_> {
                         && plan.time_until_green_s(ai, self.t_s) >= duration_s
                 });
         }
-        // Unsignalised: no vehicle near and approaching, unless it stands and waits.
+        // Unsignalised: no vehicle near and approaching.
         let near = |p: [f64; 2], v: f64, h: f64| {
             let d = v2::dist(p, cw.centre);
             let toward = v2::dot(v2::sub(cw.centre, p), [h.cos(), h.sin()]) > 0.0;
-            !waits(p, v) && (d < 8.0 || (toward && d < 8.0 + 3.0 * v.max(2.0)))
+            d < 8.0 || (toward && d < 8.0 + 3.0 * v.max(2.0))
         };
         if near(
             [self.ego.x_m, self.ego.y_m],
@@ -395,79 +389,5 @@ impl CrossingView for CrossingState<'_> {
             let (p, h) = d.pose(self.net);
             near(p, d.speed_mps, h)
         })
-    }
-}
-
-/// Below this speed a vehicle stands (m/s).
-const STANDING_MPS: f64 = 0.2;
-
-/// Whether a vehicle whose centre is at `p` may reach over crosswalk `cw`: its centre within
-/// half the crossing's width and a car's front overhang (and 0.3 m) of the crossing's line,
-/// between its kerbs.
-fn over_crossing(cw: &Crosswalk, p: [f64; 2]) -> bool {
-    let rel = v2::sub(p, cw.centre);
-    let across = v2::dot(rel, cw.across);
-    let along = rel[0] * cw.across[1] - rel[1] * cw.across[0];
-    along.abs() < CROSSWALK_M / 2.0 + FRONT_BUMPER_M + 0.3 && across.abs() < cw.half_length_m + 1.0
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::town::Town;
-
-    /// The ego on the approach to crosswalk `cw`, its centre `back_m` behind the crossing's
-    /// line in the right-hand lane, heading across it at `speed_mps`.
-    fn ego_before(cw: &Crosswalk, back_m: f64, speed_mps: f64) -> EgoState {
-        // Along the road, toward the crossing: `across` turned clockwise.
-        let along = [cw.across[1], -cw.across[0]];
-        let side = v2::scale(cw.across, -1.75);
-        let p = v2::add(v2::add(cw.centre, side), v2::scale(along, -back_m));
-        EgoState {
-            x_m: p[0],
-            y_m: p[1],
-            yaw_rad: along[1].atan2(along[0]),
-            speed_mps,
-            lateral_speed_mps: 0.0,
-            yaw_rate_rps: 0.0,
-            accel_x_mps2: 0.0,
-            accel_y_mps2: 0.0,
-        }
-    }
-
-    #[test]
-    fn a_walker_crosses_in_front_of_a_car_that_stands_and_waits_short_of_the_crossing() {
-        let town = Town::load("arterial").expect("town");
-        let net = &town.network;
-        let (ci, cw) = net
-            .crosswalks
-            .iter()
-            .enumerate()
-            .find(|(_, c)| c.signal.is_none())
-            .expect("an unsignalised crosswalk");
-        let lights: Vec<Vec<LightState>> = net
-            .signals
-            .iter()
-            .map(|s| vec![LightState::Red; s.approaches.len()])
-            .collect();
-        let may = |ego: &EgoState| {
-            CrossingState {
-                traffic_actors: &[],
-                net,
-                light_states: &lights,
-                ego,
-                t_s: 0.0,
-            }
-            .may_cross(ci, 10.0)
-        };
-        // The car stands with its front 2.4 m short of the line (where an agent stops for
-        // a person at the kerb): the walker goes.
-        assert!(may(&ego_before(cw, FRONT_BUMPER_M + 2.4, 0.0)));
-        // The same car still rolling: the walker waits.
-        assert!(!may(&ego_before(cw, FRONT_BUMPER_M + 2.4, 1.0)));
-        // A car standing with its nose on the crossing: the walker waits.
-        assert!(!may(&ego_before(cw, FRONT_BUMPER_M + 0.5, 0.0)));
-        // Far away and slow: the walker goes, as before.
-        assert!(may(&ego_before(cw, 60.0, 2.0)));
     }
 }
