@@ -41,6 +41,13 @@ pub enum Style {
 /// a car that stopped short of the line must be able to creep up to it.
 const NO_SPEEDING_UP_BELOW_MPS: f64 = 3.0;
 
+/// Lateral distance from the route within which a person is in the car's lane (m): half a lane
+/// and a person's radius.
+const PEDESTRIAN_IN_LANE_M: f64 = 2.15;
+
+/// The speed at which a person beside the lane is passed (m/s).
+const PASSING_PEDESTRIAN_MPS: f64 = 3.0;
+
 /// How much of the throttle a full steering lock takes away.
 const THROTTLE_PER_STEER: f64 = 0.7;
 
@@ -141,6 +148,16 @@ impl PerceivedAgent {
             }
             let gap = s - nav.progress_m - FRONT_BUMPER_M - radius;
             if creeping && gap > 3.0 {
+                continue;
+            }
+            if d.class == ObjectClass::Pedestrian && lat.abs() > PEDESTRIAN_IN_LANE_M {
+                // A person beside the lane (on the kerb, waiting to cross) is passed slowly,
+                // not stopped for: they step out once the car has gone by, and a car that
+                // waits for them while they wait for it would wait for ever.
+                let vt = stopping_speed(gap, margin, decel).max(PASSING_PEDESTRIAN_MPS);
+                plan.cap(vt, || {
+                    format!("passing a pedestrian beside the lane, {gap:.1} m ahead")
+                });
                 continue;
             }
             plan.free_distance = plan.free_distance.min(gap);
@@ -419,5 +436,100 @@ impl Agent for PerceivedAgent {
         self.stuck_rule(obs, creeping);
         self.reason = plan.why;
         action
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::Navigation;
+    use crate::control::LanePath;
+    use crate::deficit::PixelBox;
+    use crate::perception::Detection;
+    use crate::vehicle::EgoState;
+
+    fn sedan() -> SedanParams {
+        SedanParams {
+            mass_kg: 1500.0,
+            yaw_inertia_kg_m2: 2500.0,
+            cg_to_front_m: 1.3,
+            cg_to_rear_m: 1.6,
+            drive_power_w: 100_000.0,
+            drive_force_max_n: 6000.0,
+            brake_force_max_n: 13_000.0,
+            brake_front_share: 0.6,
+            max_steer_rad: 0.6,
+            steer_rate_rad_per_s: 1.0,
+            cornering_stiffness_front_n_per_rad: 80_000.0,
+            cornering_stiffness_rear_n_per_rad: 80_000.0,
+            drag_area_m2: 0.7,
+            rolling_coefficient: 0.015,
+        }
+    }
+
+    fn pedestrian(x: f64, y: f64) -> Detection {
+        Detection {
+            camera: 1,
+            class: ObjectClass::Pedestrian,
+            bbox: PixelBox {
+                x0: 150,
+                y0: 100,
+                x1: 160,
+                y1: 140,
+            },
+            pixels: 300,
+            car_xy_m: [x, y],
+            distance_m: x.hypot(y),
+            bearing_rad: y.atan2(x),
+            light: None,
+            lamp_pixels: 0,
+        }
+    }
+
+    /// One tick of a `style` agent at 5 m/s on a straight road, seeing `detections`.
+    fn act(style: Style, detections: &[Detection]) -> (Action, String) {
+        let nav = Navigation {
+            path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
+            progress_m: 10.0,
+            speed_limit_mps: 13.9,
+            junctions: vec![],
+        };
+        let obs = Observation {
+            time_s: 1.0,
+            dt_s: 0.05,
+            ego: EgoState {
+                x_m: 0.0,
+                y_m: 0.0,
+                yaw_rad: 0.0,
+                speed_mps: 5.0,
+                lateral_speed_mps: 0.0,
+                yaw_rate_rps: 0.0,
+                accel_x_mps2: 0.0,
+                accel_y_mps2: 0.0,
+            },
+            detections,
+            stop_line_m: None,
+            navigation: &nav,
+            privileged: None,
+        };
+        let mut agent = PerceivedAgent::new(style, &sedan());
+        let action = agent.act(&obs);
+        (action, agent.last_reason().to_owned())
+    }
+
+    #[test]
+    fn a_person_in_the_lane_is_stopped_for_and_one_on_the_kerb_is_passed_slowly() {
+        for style in [Style::Aggressive, Style::Cautious] {
+            // In the lane, 6 m ahead of the car's centre: hard braking.
+            let (a, why) = act(style, &[pedestrian(6.0, -1.0)]);
+            assert!(
+                a.brake > 0.99 && a.throttle == 0.0,
+                "{style:?}: {a:?} ({why})"
+            );
+            // On the kerb beside the lane, as close: slowed for (to 3 m/s), not stopped for.
+            let (a, why) = act(style, &[pedestrian(6.0, -2.8)]);
+            assert!(why.contains("passing a pedestrian"), "{style:?}: {why}");
+            assert!(a.brake <= 0.5, "{style:?}: {a:?} ({why})");
+        }
     }
 }
