@@ -2,30 +2,14 @@
 //! killed (SIGKILL) while its second episode runs, then run again; the records and the tables
 //! equal those of an uninterrupted run, and the rerun ran only the episodes without a record.
 
+mod support;
+
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn suite_file(dir: &Path) -> std::path::PathBuf {
-    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
-    let text = format!(
-        r#"
-name = "kill"
-agents = ["aggressive"]
-seeds = [0, 1, 2]
-[[route_sets]]
-name = "fixture"
-routes = ["{}"]
-[[configurations]]
-name = "no_deficit"
-[run]
-max_game_s = 4.0
-"#,
-        fixtures.join("doc_short.toml").display()
-    );
-    let path = dir.join("kill.toml");
-    std::fs::write(&path, text).expect("writes the suite");
-    path
+    support::suites::write_doc_short_suite(dir, "kill", &["aggressive"], &[0, 1, 2], 4.0)
 }
 
 fn run(suite: &Path, out: &Path) -> serde_json::Value {

@@ -6,6 +6,8 @@
 //! refused; the report's numbers are the hand-computed means and n − 1 standard deviations
 //! over seeds of per-seed route means. One real episode goes through the closed loop.
 
+mod support;
+
 use std::collections::BTreeSet;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -357,22 +359,7 @@ fn report_numbers_are_the_hand_computed_ones() {
 #[test]
 fn one_closed_loop_episode_end_to_end() {
     let tmp = tempfile::tempdir().expect("scratch");
-    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
-    let text = format!(
-        r#"
-name = "one"
-agents = ["aggressive"]
-seeds = [0]
-[[route_sets]]
-name = "fixture"
-routes = ["{}"]
-[[configurations]]
-name = "no_deficit"
-[run]
-max_game_s = 5.0
-"#,
-        fixtures.join("doc_short.toml").display()
-    );
+    let text = support::suites::doc_short_suite("one", &["aggressive"], &[0], 5.0);
     let s = Suite::parse(&text, "one.toml", None).expect("parses");
     let e = suite::expand(&s).expect("expands");
     assert_eq!(e.len(), 1);

@@ -7,6 +7,8 @@
 //! smoke suite's minutes). Every daemon is stopped when the test ends, failed or not. Without
 //! Slurm's or munge's binaries on PATH (CI images without `slurm-wlm`) it says so and passes.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -227,25 +229,13 @@ PartitionName=rcotest Nodes=localhost Default=YES MaxTime=INFINITE State=UP
 }
 
 fn suite_file(dir: &Path) -> PathBuf {
-    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
-    let text = format!(
-        r#"
-name = "slurm_tiny"
-agents = ["aggressive", "cautious"]
-seeds = [0, 1]
-[[route_sets]]
-name = "fixture"
-routes = ["{}"]
-[[configurations]]
-name = "no_deficit"
-[run]
-max_game_s = 4.0
-"#,
-        fixtures.join("doc_short.toml").display()
-    );
-    let path = dir.join("slurm_tiny.toml");
-    std::fs::write(&path, text).expect("writes the suite");
-    path
+    support::suites::write_doc_short_suite(
+        dir,
+        "slurm_tiny",
+        &["aggressive", "cautious"],
+        &[0, 1],
+        4.0,
+    )
 }
 
 fn rco(args: &[&std::ffi::OsStr]) -> std::process::Output {

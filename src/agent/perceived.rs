@@ -498,14 +498,8 @@ mod tests {
             time_s: 1.0,
             dt_s: 0.05,
             ego: EgoState {
-                x_m: 0.0,
-                y_m: 0.0,
-                yaw_rad: 0.0,
                 speed_mps: 5.0,
-                lateral_speed_mps: 0.0,
-                yaw_rate_rps: 0.0,
-                accel_x_mps2: 0.0,
-                accel_y_mps2: 0.0,
+                ..Default::default()
             },
             detections,
             stop_line_m: None,

@@ -66,6 +66,26 @@ pub struct DetectionBrief {
     pub light: Option<LightState>,
 }
 
+impl DetectionBrief {
+    /// A signal head seen by the front camera at car-frame `(x, y)` showing `light` (tests).
+    #[cfg(test)]
+    pub fn test_head(x: f64, y: f64, light: Option<LightState>) -> Self {
+        Self {
+            camera: 1,
+            class: ObjectClass::TrafficLight,
+            bbox: PixelBox {
+                x0: 150,
+                y0: 40,
+                x1: 158,
+                y1: 70,
+            },
+            car_xy_m: [x, y],
+            distance_m: x.hypot(y),
+            light,
+        }
+    }
+}
+
 impl From<&Detection> for DetectionBrief {
     fn from(d: &Detection) -> Self {
         Self {
@@ -80,7 +100,7 @@ impl From<&Detection> for DetectionBrief {
 }
 
 /// The car's own odometry at a frame (GPS/IMU, speedometer).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct EgoBrief {
     /// Position x (m).
     pub x_m: f64,

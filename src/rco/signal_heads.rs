@@ -157,7 +157,6 @@ pub(crate) fn point_along(points: &[[f64; 2]], s: f64) -> Option<[f64; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::deficit::PixelBox;
     use crate::rco::scene::{EgoBrief, JunctionBrief};
     use crate::town::network::Turn;
 
@@ -188,13 +187,8 @@ mod tests {
     /// `state`, or out of view.
     fn frame(index: u64, t: f64, state: Option<LightState>) -> FrameView {
         let ego = EgoBrief {
-            x_m: 0.0,
-            y_m: 0.0,
-            yaw_rad: 0.0,
             speed_mps: 5.0,
-            accel_x_mps2: 0.0,
-            yaw_rate_rps: 0.0,
-            standstill_s: 0.0,
+            ..Default::default()
         };
         FrameView {
             index,
@@ -202,19 +196,7 @@ mod tests {
             ego,
             regions: vec![],
             detections: state
-                .map(|s| DetectionBrief {
-                    camera: 1,
-                    class: ObjectClass::TrafficLight,
-                    bbox: PixelBox {
-                        x0: 150,
-                        y0: 40,
-                        x1: 158,
-                        y1: 70,
-                    },
-                    car_xy_m: [40.0, -1.0],
-                    distance_m: 40.0,
-                    light: Some(s),
-                })
+                .map(|s| DetectionBrief::test_head(40.0, -1.0, Some(s)))
                 .into_iter()
                 .collect(),
             free_distance_m: None,
@@ -261,7 +243,7 @@ mod tests {
     fn a_crossing_roads_head_is_not_remembered() {
         let (nav, j) = (nav(), junction());
         let mut f = frame(1, 1.0, Some(LightState::Red));
-        f.detections[0].car_xy_m = [30.0, 11.0];
+        f.detections[0] = DetectionBrief::test_head(30.0, 11.0, Some(LightState::Red));
         let mut m = SignalMemory::default();
         m.observe(&f, &nav, &j, 124.0, 1.0);
         assert_eq!(m.recall(124.0, 2.0, 2), None);

@@ -6,3 +6,4 @@ pub mod files;
 #[cfg(feature = "record")]
 pub mod rrd;
 pub mod schema_random;
+pub mod suites;

@@ -133,13 +133,8 @@ fn frame(index: u64, boxes: &[PixelBox]) -> FrameView {
         index,
         time_s: index as f64 * 0.1,
         ego: EgoBrief {
-            x_m: 0.0,
-            y_m: 0.0,
-            yaw_rad: 0.0,
             speed_mps: 5.0,
-            accel_x_mps2: 0.0,
-            yaw_rate_rps: 0.0,
-            standstill_s: 0.0,
+            ..Default::default()
         },
         regions: boxes
             .iter()
@@ -178,14 +173,8 @@ fn nav() -> Navigation {
 
 fn ego() -> EgoState {
     EgoState {
-        x_m: 0.0,
-        y_m: 0.0,
-        yaw_rad: 0.0,
         speed_mps: 5.0,
-        lateral_speed_mps: 0.0,
-        yaw_rate_rps: 0.0,
-        accel_x_mps2: 0.0,
-        accel_y_mps2: 0.0,
+        ..Default::default()
     }
 }
 
@@ -503,14 +492,12 @@ fn a_red_read_while_the_base_agent_drove_reaches_the_planner_once_the_head_is_ou
     }
     // No deficit: the base agent drives while the head over the lane beyond the line shows red.
     let mut seen = frame(0, &[]);
-    seen.detections.push(crate::rco::scene::DetectionBrief {
-        camera: 1,
-        class: crate::kinds::ObjectClass::TrafficLight,
-        bbox: SMALL,
-        car_xy_m: [45.0, -1.0],
-        distance_m: 45.0,
-        light: Some(crate::town::LightState::Red),
-    });
+    seen.detections
+        .push(crate::rco::scene::DetectionBrief::test_head(
+            45.0,
+            -1.0,
+            Some(crate::town::LightState::Red),
+        ));
     r.observe_view(seen);
     assert_eq!(r.act(&obs(0.0, &nav), BASE), BASE);
     // A deficit appears; the head is out of view: LLM-RCO plans with the red it read.

@@ -18,31 +18,14 @@ use crate::town::LightState;
 use crate::town::network::Turn;
 
 fn light(x: f64, y: f64, state: LightState) -> DetectionBrief {
-    DetectionBrief {
-        camera: 1,
-        class: ObjectClass::TrafficLight,
-        bbox: PixelBox {
-            x0: 150,
-            y0: 40,
-            x1: 158,
-            y1: 70,
-        },
-        car_xy_m: [x, y],
-        distance_m: x.hypot(y),
-        light: Some(state),
-    }
+    DetectionBrief::test_head(x, y, Some(state))
 }
 
 /// Straight ahead on a signalised approach, the stop line `line_m` ahead, at `v` m/s.
 fn request(line_m: f64, v: f64, lights: Vec<DetectionBrief>) -> MotionPlanRequest {
     let ego = EgoBrief {
-        x_m: 0.0,
-        y_m: 0.0,
-        yaw_rad: 0.0,
         speed_mps: v,
-        accel_x_mps2: 0.0,
-        yaw_rate_rps: 0.0,
-        standstill_s: 0.0,
+        ..Default::default()
     };
     MotionPlanRequest {
         hazards: HazardInferenceReply {
