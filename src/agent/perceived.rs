@@ -37,9 +37,9 @@ pub enum Style {
     Cautious,
 }
 
-/// Below this speed an agent that means to stop at a light may still speed up toward it (m/s):
-/// a car that stopped short of the line must be able to creep up to it.
-const NO_SPEEDING_UP_BELOW_MPS: f64 = 3.0;
+/// The deceleration a stop at a light is planned with, at most (m/s²): below the 3.5 m/s² by
+/// which a yellow is judged stoppable, so that a car planning to stop stays able to.
+const LIGHT_STOP_DECEL_MPS2: f64 = 2.8;
 
 /// Lateral distance from the route within which a person is in the car's lane (m): half a lane
 /// and a person's radius.
@@ -275,9 +275,10 @@ impl PerceivedAgent {
                 }
             } else {
                 plan.stop_within = plan.stop_within.min(to_line - 0.3);
-                // Never speed up toward a light it means to stop at: speeding up toward a
-                // yellow carries the car into the distance where it can no longer stop.
-                let vt = stopping_speed(to_line, 0.3, decel).min(v.max(NO_SPEEDING_UP_BELOW_MPS));
+                // Plan the stop gentler than the yellow rule's 3.5 m/s², so that speeding up
+                // toward the light never carries the car into the distance where it can no
+                // longer stop (and the yellow it read turns into a red run).
+                let vt = stopping_speed(to_line, 0.3, decel.min(LIGHT_STOP_DECEL_MPS2));
                 plan.cap(vt, || format!("red light, line {to_line:.1} m"));
             }
         } else if !believes_red {
