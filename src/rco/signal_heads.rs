@@ -23,6 +23,8 @@ pub const RED_MEMORY_S: f64 = 45.0;
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SignalMemory {
     last: Option<Reading>,
+    /// The last frame taken in.
+    fed: Option<u64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,6 +49,7 @@ impl SignalMemory {
         junction_s: f64,
         t: f64,
     ) {
+        self.fed = Some(frame.index);
         if self
             .last
             .is_some_and(|r| (r.junction_s - junction_s).abs() > 1.0)
@@ -64,6 +67,11 @@ impl SignalMemory {
                 frame: frame.index,
             });
         }
+    }
+
+    /// Whether frame `index` is new to the memory.
+    pub fn is_new(&self, index: u64) -> bool {
+        self.fed != Some(index)
     }
 
     /// What is remembered of the junction whose entry is `junction_s` metres along the route,

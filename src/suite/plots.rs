@@ -8,6 +8,7 @@ use crate::plot::{BarChart, BarPanel, BarSeries};
 
 use super::SuiteError;
 use super::report::{Report, Row};
+use super::tables::unique;
 
 /// The charts' file names, in the order the HTML report shows them.
 pub const CHARTS: [&str; 3] = ["ds.png", "speed_control.png", "step_limit.png"];
@@ -32,17 +33,6 @@ pub fn write_charts(report: &Report, dir: &std::path::Path) -> Result<(), SuiteE
         }
     }
     Ok(())
-}
-
-/// Names in order of first appearance.
-fn unique<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    for n in names {
-        if !out.iter().any(|o| o == n) {
-            out.push(n.to_owned());
-        }
-    }
-    out
 }
 
 fn chart(panels: Vec<BarPanel>) -> Option<BarChart> {

@@ -7,7 +7,7 @@
 
 use serde::Serialize;
 
-use super::tables::Table;
+use super::tables::{Table, unique};
 use crate::plot::{BarChart, BarPanel, BarSeries};
 
 /// One step limit's Δs.
@@ -139,17 +139,6 @@ pub fn table(d: &[StepDelta]) -> Option<Table> {
         .to_vec(),
         rows,
     })
-}
-
-/// Names in order of first appearance.
-fn unique<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    for n in names {
-        if !out.iter().any(|o| o == n) {
-            out.push(n.to_owned());
-        }
-    }
-    out
 }
 
 /// One Δ of a [`StepDelta`].

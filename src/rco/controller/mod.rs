@@ -96,9 +96,8 @@ pub struct Rco {
     /// Route distance of the junction entry where a stop-observe-move ended with the junction
     /// clear.
     observed_junction_s: Option<f64>,
-    /// The last state read on a head governing the approach, and the frame it was last fed.
+    /// The last state read on a head governing the approach.
     signal_memory: SignalMemory,
-    signal_memory_frame: Option<u64>,
     stats: RcoStats,
     trace: Vec<TickTrace>,
     /// The record of the last overriding tick, if the last `act` overrode.
@@ -151,7 +150,6 @@ impl Rco {
             standstill_since_s: None,
             observed_junction_s: None,
             signal_memory: SignalMemory::default(),
-            signal_memory_frame: None,
             stats,
             trace: Vec::new(),
             this_tick: None,
@@ -284,21 +282,29 @@ impl Rco {
         } else {
             self.standstill_since_s = None;
         }
+        let nav = obs.navigation;
+        let ego = obs.ego;
+        if !self.overriding {
+            // The signal memory is fed every new frame, whoever drives: a red read on the
+            // approach must still hold when control passes to LLM-RCO at the line. Only a
+            // new frame needs the brief.
+            if let Some(frame) = self.history.back()
+                && self.signal_memory.is_new(frame.index)
+            {
+                let target = self.pid.target_point(nav, &ego);
+                let brief = NavigationBrief::new(nav, &ego, target);
+                feed_signal_memory(&mut self.signal_memory, frame, &brief, t);
+            }
+            self.last_throttle = base.throttle;
+            return base;
+        }
         let Some(frame) = self.history.back().cloned() else {
             self.last_throttle = base.throttle;
             return base;
         };
-        // The signal memory is fed every new frame, whoever drives: a red read on the
-        // approach must still hold when control passes to LLM-RCO at the line.
-        let nav = obs.navigation;
-        let ego = obs.ego;
         let target = self.pid.target_point(nav, &ego);
         let mut brief = NavigationBrief::new(nav, &ego, target);
         self.remember_signal(&frame, &mut brief, t);
-        if !self.overriding {
-            self.last_throttle = base.throttle;
-            return base;
-        }
         self.stats.override_ticks += 1;
         let mut ego_brief = EgoBrief::from(&ego);
         ego_brief.standstill_s = self.standstill_s(t);
@@ -374,15 +380,11 @@ impl Rco {
     /// Feeds a new `frame` to the signal memory and tells `brief`'s next junction what it
     /// remembers once the governing head is out of view.
     fn remember_signal(&mut self, frame: &FrameView, brief: &mut NavigationBrief, t: f64) {
-        let Some(j) = brief.next_junction else {
-            return;
-        };
-        let junction_s = brief.progress_m + j.entry_m;
-        if self.signal_memory_frame != Some(frame.index) {
-            self.signal_memory_frame = Some(frame.index);
-            self.signal_memory.observe(frame, brief, &j, junction_s, t);
+        if self.signal_memory.is_new(frame.index) {
+            feed_signal_memory(&mut self.signal_memory, frame, brief, t);
         }
         if let Some(j) = brief.next_junction.as_mut() {
+            let junction_s = brief.progress_m + j.entry_m;
             j.light_last_read = self.signal_memory.recall(junction_s, t, frame.index);
         }
     }
@@ -397,5 +399,17 @@ impl Rco {
     /// The duration of one step of S (s): the configured one, else one control step.
     fn step_s(&self) -> f64 {
         self.config.step_s.unwrap_or(self.control_dt_s)
+    }
+}
+
+/// Feeds `frame` to `memory` for the junction ahead in `brief`, if any.
+fn feed_signal_memory(
+    memory: &mut SignalMemory,
+    frame: &FrameView,
+    brief: &NavigationBrief,
+    t: f64,
+) {
+    if let Some(j) = brief.next_junction {
+        memory.observe(frame, brief, &j, brief.progress_m + j.entry_m, t);
     }
 }
