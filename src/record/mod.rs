@@ -67,7 +67,9 @@ pub const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
     /// This binary was built without the `record` feature.
-    #[error("recording needs the `record` cargo feature (this build has it off)")]
+    #[error(
+        "recording needs the `record` cargo feature, which this build has off: `scripts/main --record FILE` builds it, or `cargo build --release` (default features)"
+    )]
     NotBuilt,
     /// The SDK refused.
     #[error("Rerun: {0}")]

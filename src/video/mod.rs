@@ -22,7 +22,9 @@ pub use disabled::VideoWriter;
 #[derive(Debug, thiserror::Error)]
 pub enum VideoError {
     /// This build has no video.
-    #[error("video needs the `video` cargo feature (this build has it off)")]
+    #[error(
+        "video needs the `video` cargo feature, which this build has off: `scripts/main --video FILE` builds it, or `cargo build --release` (default features)"
+    )]
     NotBuilt,
     /// The encoder failed.
     #[error("H.264 encoder: {0}")]
