@@ -13,7 +13,7 @@
 //! its pixels ramp — a moderate gradient (`blur_gradient`, mean grey levels per pixel) with
 //! almost no curvature (`blur_sharpness`: the mean Laplacian over the mean gradient) — which a
 //! box blur of a detailed scene leaves and the flat-shaded surfaces and sharp edges of a render
-//! do not. The measured false-alarm rate on clean frames (README, *LLM-RCO*) is why it is off.
+//! do not. The measured false-alarm rate on clean frames (docs/llm-rco.md) is why it is off.
 
 use serde::{Deserialize, Serialize};
 

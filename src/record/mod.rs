@@ -4,7 +4,7 @@
 //! car and of LLM-RCO's constraints, and events (infractions, hand-overs, plans, denials), on
 //! the timelines `sim_time` and `tick`.
 //!
-//! Entity paths (stable; the README lists them):
+//! Entity paths (stable; docs/recording.md lists them):
 //!
 //! | path | what |
 //! |---|---|
