@@ -266,3 +266,64 @@ fn rco_settings_go_through_one_check_even_with_rco_off() {
         assert!(stderr.contains(want), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn a_python_agent_runs_from_the_command_line_and_a_crash_is_a_result() {
+    // Plain Python is enough: this agent needs no numpy-made images (it asks for none).
+    let py = std::env::var("RCO_PYTHON").unwrap_or_else(|_| "python3".into());
+    if Command::new(&py)
+        .arg("-c")
+        .arg("import numpy")
+        .output()
+        .map_or(true, |o| !o.status.success())
+    {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "no Python with numpy under CI"
+        );
+        eprintln!("skipped: no Python with numpy");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = dir.path().join("agent.py");
+    std::fs::write(
+        &script,
+        "def get_entry_point():\n    return 'Stops'\n\nclass Stops:\n    def setup(self, path):\n        self.conf = path\n    def sensors(self):\n        return [{'type': 'sensor.speedometer', 'id': 'speed'}]\n    def run_step(self, data, t):\n        if t > 0.5:\n            raise RuntimeError('stopping on purpose, config ' + self.conf)\n        return {'throttle': 0.0, 'brake': 1.0, 'steer': 0.0}\n",
+    )
+    .expect("write");
+    let conf = dir.path().join("conf.yaml");
+    std::fs::write(&conf, "x: 1\n").expect("write");
+    let v = json_of(
+        &rco()
+            .args(["run", "--rco", "off", "--json", "--agent"])
+            .arg(format!("python:{}", script.display()))
+            .arg("--agent-config")
+            .arg(&conf)
+            .arg("--agent-python")
+            .arg(&py)
+            .output()
+            .expect("runs"),
+    );
+    assert_eq!(v["status"], "Failed - Agent crashed");
+    assert_eq!(v["end_reason"], "agent_crashed");
+    assert_eq!(v["agent"], "python:agent.py");
+    let tb = v["agent_error"].as_str().expect("agent_error");
+    assert!(
+        tb.contains("stopping on purpose") && tb.contains("conf.yaml"),
+        "{tb}"
+    );
+
+    let out = rco()
+        .args(["run", "--agent", "nobody"])
+        .output()
+        .expect("runs");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("python:FILE.py:ClassName"), "{err}");
+    let out = rco()
+        .args(["run", "--agent", "cautious", "--agent-config", "x.yaml"])
+        .output()
+        .expect("runs");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("for a Python agent"));
+}

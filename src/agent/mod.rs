@@ -7,11 +7,12 @@
 
 pub mod expert;
 pub mod perceived;
+pub mod python;
 
 use serde::{Deserialize, Serialize};
 
 use crate::control::LanePath;
-use crate::perception::Detection;
+use crate::perception::{CameraView, Detection};
 use crate::route::RoutePlan;
 use crate::stage::town_world::WorldState;
 use crate::town::network::{EndControl, Network, Turn};
@@ -210,6 +211,9 @@ pub struct Observation<'a> {
     pub ego: EgoState,
     /// Detections of the latest frames (all three cameras).
     pub detections: &'a [Detection],
+    /// The latest camera frames as the cameras show them (the deficit painted in); empty
+    /// where no frame was rendered (the expert without `--out`).
+    pub views: &'a [CameraView],
     /// A stop line seen painted across the lane ahead, in the latest front frame: its distance
     /// along the route from the car's centre (m).
     pub stop_line_m: Option<f64>,
@@ -228,6 +232,11 @@ pub trait Agent {
     /// A one-line account of the last decision, for traces.
     fn last_reason(&self) -> &str {
         ""
+    }
+    /// Why the agent can no longer drive (a user's agent that raised or died); the episode
+    /// then ends as `Failed - Agent crashed`.
+    fn failure(&self) -> Option<&str> {
+        None
     }
 }
 

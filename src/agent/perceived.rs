@@ -503,6 +503,7 @@ mod tests {
                 ..Default::default()
             },
             detections,
+            views: &[],
             stop_line_m: None,
             navigation: &nav,
             privileged: None,

@@ -15,6 +15,9 @@ use super::result::{Finished, LoopTiming};
 use super::sink::{EpisodeSink, FrameEvent, TickEvent};
 use super::video_sink::{VideoReport, VideoSink};
 use super::{RunConfig, RunError};
+use crate::agent::python::plan::global_plan;
+use crate::agent::python::sensors::RigCamera;
+use crate::agent::python::{PythonAgent, PythonAgentSpec};
 use crate::agent::{self, Agent, AgentKind, MapPriors, Navigation, Observation};
 use crate::deficit::{DeficitPainter, PixelBox};
 use crate::metrics::monitor::{EndReason, InfractionMonitor};
@@ -140,7 +143,10 @@ impl Episode {
             sinks.decisions = Some(DecisionPrinter);
         }
         let perception = Perception::new(config.noise);
-        let agent = agent::build(config.agent, world.sim.sedan());
+        let agent: Box<dyn Agent> = match &config.python_agent {
+            Some(spec) => Box::new(start_python_agent(spec, &world, config.render)?),
+            None => agent::build(config.agent, world.sim.sedan()),
+        };
         let mut rco = match (config.rco.as_ref(), reasoner) {
             (Some(c), Some(r)) => Some(Rco::new(
                 c.config.clone(),
@@ -206,6 +212,9 @@ impl Episode {
             let t_agent = Instant::now();
             if step.is_multiple_of(self.per_control) {
                 self.decide(step);
+                if self.agent.failure().is_some() {
+                    return EndReason::AgentCrashed;
+                }
             }
             self.timing.agent_s += t_agent.elapsed().as_secs_f64();
             if let Some(end) = self.step_world() {
@@ -328,6 +337,7 @@ impl Episode {
             dt_s: self.per_control as f64 * self.dt_s,
             ego: world.sim.ego_state(),
             detections: &self.detections,
+            views: &self.views,
             stop_line_m: self.stop_line_m,
             navigation: &nav,
             privileged: privileged.as_ref(),
@@ -448,6 +458,7 @@ impl Episode {
             monitor: self.monitor,
             rco: self.rco,
             agent_reason: self.agent.last_reason().to_owned(),
+            agent_error: self.agent.failure().map(str::to_owned),
             frames: self.frames,
             timing: self.timing,
             longest_standstill_s: self.standstill.longest_s,
@@ -471,4 +482,28 @@ fn shown_deficits(views: &[CameraView], rco: Option<&Rco>) -> (Vec<Vec<PixelBox>
             "painted",
         ),
     }
+}
+
+/// Starts a user's Python agent on this world's rig and route: the rig read from the model
+/// (each camera's yaw and field of view in the car frame), the route's global plan.
+fn start_python_agent(
+    spec: &PythonAgentSpec,
+    world: &TownWorld,
+    render: crate::render::RenderConfig,
+) -> Result<PythonAgent, RunError> {
+    let ego = world.sim.ego_state();
+    let rig: Vec<RigCamera> = world
+        .sim
+        .ego()
+        .cameras
+        .iter()
+        .enumerate()
+        .map(|(i, &cam)| {
+            let car =
+                Pinhole::world_from_camera(world.sim.data(), cam, render.width, render.height)
+                    .relative_to_car([ego.x_m, ego.y_m], ego.yaw_rad);
+            RigCamera::of(i, &car)
+        })
+        .collect();
+    PythonAgent::start(spec, &rig, global_plan(&world.route.plan)).map_err(RunError::PythonAgent)
 }

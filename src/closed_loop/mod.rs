@@ -64,6 +64,9 @@ pub enum RunError {
     /// The reasoner could not be set up.
     #[error("LLM-RCO reasoner: {0}")]
     Reasoner(String),
+    /// A user's Python agent did not start or failed its set-up.
+    #[error(transparent)]
+    PythonAgent(#[from] crate::agent::python::PythonAgentError),
     /// An output path will not take its file (checked before the episode starts).
     #[error("{flag} {}: {error}", path.display())]
     OutputPath {
@@ -83,6 +86,8 @@ pub struct RunConfig {
     pub route: String,
     /// Agent.
     pub agent: AgentKind,
+    /// A user's Python agent (the leaderboard's agent API) driving instead of `agent`.
+    pub python_agent: Option<crate::agent::python::PythonAgentSpec>,
     /// Deficit.
     pub deficit: DeficitConfig,
     /// Traffic seed.
@@ -124,12 +129,16 @@ pub struct RunConfig {
 
 impl RunConfig {
     /// The agent's name.
-    pub fn agent_label(&self) -> &'static str {
+    pub fn agent_label(&self) -> String {
+        if let Some(p) = &self.python_agent {
+            return p.label();
+        }
         match self.agent {
             AgentKind::Aggressive => "aggressive",
             AgentKind::Cautious => "cautious",
             AgentKind::Expert => "expert",
         }
+        .to_owned()
     }
 
     /// Checks every output path before anything is built: `--out` takes files (it is made if
@@ -171,6 +180,7 @@ impl Default for RunConfig {
         Self {
             route: DEFAULT_ROUTE.into(),
             agent: AgentKind::Aggressive,
+            python_agent: None,
             deficit: DeficitConfig::default(),
             seed: 0,
             density: None,

@@ -37,8 +37,8 @@ pub struct InfractionLine {
 pub struct RunResult {
     /// Route id.
     pub route_id: String,
-    /// Agent.
-    pub agent: AgentKind,
+    /// Agent: `aggressive`, `cautious`, `expert`, or `python:FILE:Class` for a user's agent.
+    pub agent: String,
     /// Deficit configuration.
     pub deficit: DeficitConfig,
     /// Seed.
@@ -86,6 +86,13 @@ pub struct RunResult {
     pub images: Vec<String>,
     /// The agent's account of its last decision.
     pub last_decision: String,
+    /// A user's Python agent: `python:FILE:Class`; absent for the built-in agents.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub python_agent: Option<String>,
+    /// Why the agent failed (a Python agent's traceback) when the status is
+    /// `Failed - Agent crashed`; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub agent_error: Option<String>,
     /// Where the wall-clock time went.
     pub timing: LoopTiming,
     /// Longest time the ego stood still (s, below 0.1 m/s).
@@ -170,6 +177,8 @@ pub(super) struct Finished {
     pub rco: Option<Rco>,
     /// The base agent's account of its last decision.
     pub agent_reason: String,
+    /// Why the agent failed (a user's agent's traceback), if it did.
+    pub agent_error: Option<String>,
     /// Perception frames.
     pub frames: u64,
     /// Where the time went.
@@ -235,7 +244,9 @@ pub(super) fn score(
         route_id: episode.route_id.clone(),
         scenario_index: world.route.scenario_index(),
         end_reason: end,
-        sensors: crate::metrics::leaderboard_text::sensor_icons(config.agent == AgentKind::Expert),
+        sensors: crate::metrics::leaderboard_text::sensor_icons(
+            config.agent == AgentKind::Expert && config.python_agent.is_none(),
+        ),
         status: end.status().to_owned(),
         scores: plain,
         scores_longest6: l6,
@@ -248,7 +259,7 @@ pub(super) fn score(
     let rco = episode.rco.as_ref();
     RunResult {
         route_id: episode.route_id.clone(),
-        agent: config.agent,
+        agent: config.agent_label(),
         deficit: config.deficit,
         seed: config.seed,
         route_completion: plain.route_completion,
@@ -286,6 +297,8 @@ pub(super) fn score(
             Some(r) if r.overriding() => format!("LLM-RCO: {}", r.last_reason()),
             _ => episode.agent_reason.clone(),
         },
+        python_agent: config.python_agent.as_ref().map(|p| p.label()),
+        agent_error: episode.agent_error.clone(),
         timing: episode.timing,
         longest_standstill_s: episode.longest_standstill_s,
         llm: rco.and_then(Rco::ledger),

@@ -157,6 +157,8 @@ pub enum EndReason {
     SimulationError,
     /// Stopped from outside (SIGINT or SIGTERM) after a control tick.
     Interrupted,
+    /// The agent failed (a user's Python agent raised, died or stopped answering).
+    AgentCrashed,
 }
 
 impl EndReason {
@@ -172,6 +174,7 @@ impl EndReason {
             Self::Blocked => "Failed - Agent got blocked",
             Self::Timeout | Self::SystemTimeout => "Failed - Agent timed out",
             Self::SimulationError | Self::Interrupted => "Failed - Simulation crashed",
+            Self::AgentCrashed => "Failed - Agent crashed",
         }
     }
 

@@ -26,7 +26,7 @@ pub struct Cli {
 pub enum Command {
     /// The closed loop: an agent drives a route from its cameras, with an optional perception
     /// deficit, scored like the CARLA Leaderboard 1.0.
-    Run(run::RunArgs),
+    Run(Box<run::RunArgs>),
     /// The foundation's drive: the sedan laps the test track with privileged lane following.
     Track(track::TrackArgs),
     /// Characterise the sedan by driving it in MuJoCo (0-100, braking, turning, top speed).
@@ -62,7 +62,7 @@ impl Command {
     /// Runs the subcommand.
     pub fn dispatch(self) -> anyhow::Result<()> {
         match self {
-            Self::Run(a) => run::run(a),
+            Self::Run(a) => run::run(*a),
             Self::Track(a) => track::track(a),
             Self::Dynamics(a) => dynamics::dynamics(&a),
             Self::Render(a) => render::render(a),

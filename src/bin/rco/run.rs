@@ -12,6 +12,28 @@ use rco::deficit::{DeficitClass, DeficitConfig, DeficitFill, DeficitPattern};
 use crate::args::{RcoArgs, RenderArgs, trace_from_env};
 use crate::interrupt::Interrupts;
 
+/// `--agent`: a built-in agent or a user's Python agent.
+#[derive(Debug, Clone)]
+pub enum AgentArg {
+    /// `aggressive`, `cautious`, `expert`.
+    Builtin(rco::agent::AgentKind),
+    /// `python:FILE[:Class]`.
+    Python(Box<rco::agent::python::PythonAgentSpec>),
+}
+
+fn parse_agent(s: &str) -> Result<AgentArg, String> {
+    if let Some(spec) = rco::agent::python::PythonAgentSpec::parse(s) {
+        return Ok(AgentArg::Python(Box::new(spec)));
+    }
+    <rco::agent::AgentKind as clap::ValueEnum>::from_str(s, false)
+        .map(AgentArg::Builtin)
+        .map_err(|_| {
+            format!(
+                "{s:?} is not an agent: aggressive, cautious, expert or python:FILE.py:ClassName"
+            )
+        })
+}
+
 /// The paper's two settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Clock {
@@ -24,9 +46,21 @@ pub struct RunArgs {
     /// Route id (see `rco routes`) or a route .toml.
     #[arg(long, default_value = rco::closed_loop::DEFAULT_ROUTE)]
     route: String,
-    /// Agent.
-    #[arg(long, value_enum, default_value_t = rco::agent::AgentKind::Aggressive)]
-    agent: rco::agent::AgentKind,
+    /// Agent: `aggressive`, `cautious`, `expert`, or a Python agent written for the CARLA
+    /// leaderboard's agent API, `python:PATH/agent.py:ClassName` (the class may be left out
+    /// when the module defines `get_entry_point()`).
+    #[arg(long, default_value = "aggressive", value_parser = parse_agent, value_name = "aggressive|cautious|expert|python:FILE:Class")]
+    agent: AgentArg,
+    /// The file handed to a Python agent's `setup(path_to_conf_file)`.
+    #[arg(long, value_name = "FILE")]
+    agent_config: Option<PathBuf>,
+    /// The Python that runs a Python agent (default: RCO_AGENT_PYTHON, else `python3`).
+    #[arg(long, value_name = "PYTHON")]
+    agent_python: Option<PathBuf>,
+    /// Longest wait for one reply of a Python agent (s); past it the episode ends as
+    /// `Failed - Agent crashed`.
+    #[arg(long, default_value_t = rco::agent::python::DEFAULT_TIMEOUT_S)]
+    agent_timeout_s: f64,
     /// Class masked out of the frames.
     #[arg(long, value_enum, default_value_t = DeficitClass::None)]
     deficit: DeficitClass,
@@ -137,9 +171,31 @@ impl RunArgs {
             "--miss-probability must be in 0..=1, not {}",
             self.miss_probability
         );
+        let (agent, python_agent) = match self.agent {
+            AgentArg::Builtin(kind) => {
+                anyhow::ensure!(
+                    self.agent_config.is_none() && self.agent_python.is_none(),
+                    "--agent-config and --agent-python are for a Python agent (--agent python:FILE:Class)"
+                );
+                (kind, None)
+            }
+            AgentArg::Python(mut spec) => {
+                spec.config = self.agent_config;
+                if let Some(p) = self.agent_python {
+                    spec.python = p;
+                }
+                anyhow::ensure!(
+                    self.agent_timeout_s > 0.0 && self.agent_timeout_s.is_finite(),
+                    "--agent-timeout-s must be a positive number of seconds"
+                );
+                spec.timeout_s = self.agent_timeout_s;
+                (rco::agent::AgentKind::Aggressive, Some(*spec))
+            }
+        };
         Ok(RunConfig {
             route: self.route,
-            agent: self.agent,
+            agent,
+            python_agent,
             deficit,
             seed: self.seed,
             density: self.density,

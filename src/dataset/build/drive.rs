@@ -137,6 +137,7 @@ pub fn drive(
                 dt_s: per_control as f64 * dt,
                 ego,
                 detections: &[],
+                views: &[],
                 stop_line_m: None,
                 navigation: &nav,
                 privileged: Some(&privileged),

@@ -1,0 +1,1 @@
+"""rco's stand-in for CARLA's `agents.navigation` (only the road options)."""

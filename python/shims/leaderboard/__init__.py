@@ -1,0 +1,1 @@
+"""rco's stand-in for the CARLA leaderboard package (the agent base class only)."""

@@ -1,0 +1,81 @@
+//! The leaderboard's global plan for a route: a point every metre of the route's centre line
+//! with its road option (the turn inside each junction, lane-follow elsewhere), in CARLA's
+//! world coordinates and as GNSS. This is the navigation the paper and the leaderboard give
+//! an agent (target points and the high-level command), nothing more of the map.
+
+use serde::Serialize;
+
+use super::frames::{carla_xy, carla_yaw_deg, lat_lon};
+use crate::route::RoutePlan;
+use crate::town::network::Turn;
+
+/// Spacing of the plan's points (m).
+pub const PLAN_SPACING_M: f64 = 1.0;
+
+/// CARLA's `RoadOption` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum RoadOption {
+    /// `LEFT` (1).
+    Left = 1,
+    /// `RIGHT` (2).
+    Right = 2,
+    /// `STRAIGHT` (3).
+    Straight = 3,
+    /// `LANEFOLLOW` (4).
+    LaneFollow = 4,
+}
+
+/// One point of the plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanPoint {
+    /// CARLA x, y (m).
+    pub xy: [f64; 2],
+    /// CARLA yaw (degrees) of the route there.
+    pub yaw_deg: f64,
+    /// GNSS latitude, longitude (degrees).
+    pub lat_lon: [f64; 2],
+    /// The road option.
+    pub option: RoadOption,
+}
+
+/// The plan of `plan`.
+pub fn global_plan(plan: &RoutePlan) -> Vec<PlanPoint> {
+    let length = plan.length_m();
+    let junctions: Vec<(f64, f64, RoadOption)> = plan
+        .junctions
+        .iter()
+        .map(|j| {
+            let exit = plan
+                .piece_s_m
+                .iter()
+                .copied()
+                .find(|&s| s > j.s_m + 0.1)
+                .unwrap_or(j.s_m + 10.0);
+            let option = match j.turn {
+                Turn::Left | Turn::UTurn => RoadOption::Left,
+                Turn::Right => RoadOption::Right,
+                Turn::Straight => RoadOption::Straight,
+            };
+            (j.s_m, exit, option)
+        })
+        .collect();
+    let count = (length / PLAN_SPACING_M).ceil().max(1.0) as usize;
+    (0..=count)
+        .map(|i| {
+            let s = (i as f64 * PLAN_SPACING_M).min(length);
+            let p = plan.path.point_at(s);
+            let (a, b) = (plan.path.point_at(s - 0.5), plan.path.point_at(s + 0.5));
+            let yaw = (b[1] - a[1]).atan2(b[0] - a[0]);
+            let option = junctions
+                .iter()
+                .find(|(from, to, _)| s >= *from && s < *to)
+                .map_or(RoadOption::LaneFollow, |j| j.2);
+            PlanPoint {
+                xy: carla_xy(p[0], p[1]),
+                yaw_deg: carla_yaw_deg(yaw),
+                lat_lon: lat_lon(p[0], p[1]),
+                option,
+            }
+        })
+        .collect()
+}
