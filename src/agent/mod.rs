@@ -8,6 +8,7 @@
 pub mod expert;
 pub mod perceived;
 pub mod python;
+pub mod remote;
 
 use serde::{Deserialize, Serialize};
 

@@ -12,7 +12,7 @@ use std::time::Instant;
 use super::decision_printer::DecisionPrinter;
 use super::record_sink::RecordSink;
 use super::result::{Finished, LoopTiming};
-use super::sink::{EpisodeSink, FrameEvent, TickEvent};
+use super::sink::{EpisodeSink, FrameEvent, SharedSink, TickEvent};
 use super::video_sink::{VideoReport, VideoSink};
 use super::{RunConfig, RunError};
 use crate::agent::python::plan::global_plan;
@@ -34,6 +34,7 @@ struct Sinks {
     video: Option<VideoSink>,
     record: Option<RecordSink>,
     decisions: Option<DecisionPrinter>,
+    observer: Option<SharedSink>,
 }
 
 impl Sinks {
@@ -42,7 +43,12 @@ impl Sinks {
         let video = self.video.as_mut().map(|s| s as &mut dyn EpisodeSink);
         let record = self.record.as_mut().map(|s| s as &mut dyn EpisodeSink);
         let decisions = self.decisions.as_mut().map(|s| s as &mut dyn EpisodeSink);
-        video.into_iter().chain(record).chain(decisions)
+        let observer = self.observer.as_mut().map(|s| s as &mut dyn EpisodeSink);
+        video
+            .into_iter()
+            .chain(record)
+            .chain(decisions)
+            .chain(observer)
     }
 
     fn wants_exchanges(&mut self) -> bool {
@@ -77,6 +83,7 @@ pub(super) struct Episode {
     painter: DeficitPainter,
     perception: Perception,
     agent: Box<dyn Agent>,
+    agent_label: String,
     rco: Option<Rco>,
     monitor: InfractionMonitor,
     sinks: Sinks,
@@ -110,16 +117,23 @@ impl Episode {
     ///
     /// # Errors
     /// [`RunError`] when something cannot start.
-    pub(super) fn new(config: &RunConfig) -> Result<Self, RunError> {
+    pub(super) fn new(
+        config: &RunConfig,
+        driver: Option<(Box<dyn Agent>, String)>,
+    ) -> Result<Self, RunError> {
         // The reasoner first: a missing API key should not wait for the world to build.
         let reasoner = match config.rco.as_ref() {
             Some(c) => Some(c.build_reasoner().map_err(RunError::Reasoner)?),
             None => None,
         };
+        let agent_label = driver
+            .as_ref()
+            .map_or_else(|| config.agent_label(), |(_, label)| label.clone());
         let (route, town) = Route::load(&config.route)?;
         let route_id = route.spec.id.clone();
         let world = TownWorld::new(route, Arc::new(town), config.density, config.seed)?;
-        let expert = config.agent == AgentKind::Expert;
+        let expert =
+            driver.is_none() && config.python_agent.is_none() && config.agent == AgentKind::Expert;
         let renderer = if !expert || config.out_dir.is_some() {
             Some(CameraRenderer::new(world.sim.model(), config.render)?)
         } else {
@@ -130,7 +144,7 @@ impl Episode {
         if config.record.enabled() {
             let name = format!(
                 "{route_id} {} {} seed {}",
-                config.agent_label(),
+                agent_label,
                 config.deficit.class.label(),
                 config.seed
             );
@@ -142,10 +156,12 @@ impl Episode {
         if config.trace_decisions {
             sinks.decisions = Some(DecisionPrinter);
         }
+        sinks.observer.clone_from(&config.observer);
         let perception = Perception::new(config.noise);
-        let agent: Box<dyn Agent> = match &config.python_agent {
-            Some(spec) => Box::new(start_python_agent(spec, &world, config.render)?),
-            None => agent::build(config.agent, world.sim.sedan()),
+        let agent: Box<dyn Agent> = match (driver, &config.python_agent) {
+            (Some((a, _)), _) => a,
+            (None, Some(spec)) => Box::new(start_python_agent(spec, &world, config.render)?),
+            (None, None) => agent::build(config.agent, world.sim.sedan()),
         };
         let mut rco = match (config.rco.as_ref(), reasoner) {
             (Some(c), Some(r)) => Some(Rco::new(
@@ -167,6 +183,7 @@ impl Episode {
             painter,
             perception,
             agent,
+            agent_label,
             rco,
             monitor,
             sinks,
@@ -457,6 +474,7 @@ impl Episode {
             world: self.world,
             monitor: self.monitor,
             rco: self.rco,
+            agent_label: self.agent_label,
             agent_reason: self.agent.last_reason().to_owned(),
             agent_error: self.agent.failure().map(str::to_owned),
             frames: self.frames,

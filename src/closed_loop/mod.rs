@@ -37,7 +37,7 @@ pub use decision_printer::DecisionPrinter;
 pub use rco_setup::{RcoSetup, RcoSetupError, ReasonerKind};
 pub use record_sink::{RecordSink, exchange_text};
 pub use result::{InfractionLine, LoopTiming, RcoReport, RunResult, bench_report};
-pub use sink::{EpisodeSink, FrameEvent, NoSink, TickEvent};
+pub use sink::{EpisodeSink, FrameEvent, NoSink, SharedSink, TickEvent};
 pub use video_sink::{VideoReport, VideoSink};
 
 /// The default route of `rco run`: short, finishes in well under two minutes here.
@@ -125,6 +125,9 @@ pub struct RunConfig {
     /// Set from outside (the command line's SIGINT/SIGTERM handler) to stop the episode after
     /// the current control tick; it is then scored as interrupted.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// An observer from outside, told of everything the built-in sinks are (the Gym server's
+    /// running score).
+    pub observer: Option<SharedSink>,
 }
 
 impl RunConfig {
@@ -198,6 +201,7 @@ impl Default for RunConfig {
             map_priors: MapPriors::None,
             route_timeout: RouteTimeout::None,
             interrupt: None,
+            observer: None,
         }
     }
 }
@@ -208,9 +212,31 @@ impl Default for RunConfig {
 /// [`RunError`] when the episode cannot start (a bad output path is found before anything is
 /// built); faults during it end the route with a status.
 pub fn run(config: &RunConfig, progress: impl FnMut(f64, f64, f64)) -> Result<RunResult, RunError> {
+    run_episode(config, None, progress)
+}
+
+/// Runs one episode with `agent` driving (named `label` in the result) instead of the one
+/// `config` names: the Gym server's remote agent.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with_agent(
+    config: &RunConfig,
+    agent: Box<dyn crate::agent::Agent>,
+    label: &str,
+    progress: impl FnMut(f64, f64, f64),
+) -> Result<RunResult, RunError> {
+    run_episode(config, Some((agent, label.to_owned())), progress)
+}
+
+fn run_episode(
+    config: &RunConfig,
+    driver: Option<(Box<dyn crate::agent::Agent>, String)>,
+    progress: impl FnMut(f64, f64, f64),
+) -> Result<RunResult, RunError> {
     config.check_outputs()?;
     let wall = Instant::now();
-    let mut episode = episode::Episode::new(config)?;
+    let mut episode = episode::Episode::new(config, driver)?;
     let end = episode.run(config, wall, progress);
     let images = match &config.out_dir {
         Some(dir) => episode.write_images(dir)?,

@@ -32,6 +32,18 @@ pub struct InfractionLine {
     pub value: f64,
 }
 
+impl InfractionLine {
+    /// The line of `infraction`.
+    pub fn of(i: &Infraction) -> Self {
+        Self {
+            kind: i.kind.key(),
+            time: i.time_s,
+            actor: i.actor.clone(),
+            value: i.value,
+        }
+    }
+}
+
 /// What an episode produced.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunResult {
@@ -175,6 +187,8 @@ pub(super) struct Finished {
     pub monitor: InfractionMonitor,
     /// LLM-RCO, if it ran.
     pub rco: Option<Rco>,
+    /// The agent's name in the result (`aggressive`, `python:FILE:Class`, `gym`).
+    pub agent_label: String,
     /// The base agent's account of its last decision.
     pub agent_reason: String,
     /// Why the agent failed (a user's agent's traceback), if it did.
@@ -259,7 +273,7 @@ pub(super) fn score(
     let rco = episode.rco.as_ref();
     RunResult {
         route_id: episode.route_id.clone(),
-        agent: config.agent_label(),
+        agent: episode.agent_label.clone(),
         deficit: config.deficit,
         seed: config.seed,
         route_completion: plain.route_completion,
@@ -271,15 +285,7 @@ pub(super) fn score(
         average_speed_mps: length / game_time_s.max(1e-9),
         status: end.status().to_owned(),
         end_reason: end,
-        infractions: infractions
-            .iter()
-            .map(|i| InfractionLine {
-                kind: i.kind.key(),
-                time: i.time_s,
-                actor: i.actor.clone(),
-                value: i.value,
-            })
-            .collect(),
+        infractions: infractions.iter().map(InfractionLine::of).collect(),
         game_time_s,
         wall_time_s,
         route_length_m: length,

@@ -87,3 +87,47 @@ pub trait EpisodeSink {
 pub struct NoSink;
 
 impl EpisodeSink for NoSink {}
+
+/// A sink from outside the closed loop (`RunConfig::observer`), shared with whoever made it:
+/// the Gym server's running score reads the infractions through it. Each call locks it; a
+/// poisoned lock is skipped (an observer cannot change the episode).
+#[derive(Clone)]
+pub struct SharedSink(pub std::sync::Arc<std::sync::Mutex<dyn EpisodeSink + Send>>);
+
+impl std::fmt::Debug for SharedSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("SharedSink")
+    }
+}
+
+impl SharedSink {
+    fn with(&self, f: impl FnOnce(&mut dyn EpisodeSink)) {
+        if let Ok(mut s) = self.0.lock() {
+            f(&mut *s);
+        }
+    }
+}
+
+impl EpisodeSink for SharedSink {
+    fn wants_exchanges(&self) -> bool {
+        self.0.lock().is_ok_and(|s| s.wants_exchanges())
+    }
+    fn frame(&mut self, event: &FrameEvent<'_>) {
+        self.with(|s| s.frame(event));
+    }
+    fn tick(&mut self, event: &TickEvent<'_>) {
+        self.with(|s| s.tick(event));
+    }
+    fn handover(&mut self, time_s: f64, step: u64, handover: &Handover) {
+        self.with(|s| s.handover(time_s, step, handover));
+    }
+    fn exchange(&mut self, exchange: &ReasonerExchange) {
+        self.with(|s| s.exchange(exchange));
+    }
+    fn infraction(&mut self, time_s: f64, step: u64, infraction: &Infraction) {
+        self.with(|s| s.infraction(time_s, step, infraction));
+    }
+    fn scenario(&mut self, time_s: f64, step: u64, event: &ScenarioEvent) {
+        self.with(|s| s.scenario(time_s, step, event));
+    }
+}

@@ -11,8 +11,8 @@ use rco::closed_loop::{RcoSetup, ReasonerKind};
 use rco::render::{RenderConfig, RenderPreset};
 
 use crate::{
-    bench_loop, bench_sim, bench_traffic, dataset, dynamics, eval_vlm, export_mjcf, render, routes,
-    run, schemas, suite, towns, track,
+    bench_loop, bench_sim, bench_traffic, dataset, dynamics, eval_vlm, export_mjcf, gym_serve,
+    render, routes, run, schemas, suite, towns, track,
 };
 
 #[derive(Parser, Debug)]
@@ -56,6 +56,9 @@ pub enum Command {
     /// Suites of episodes (routes × agents × deficits × configurations × seeds): run them
     /// resumably, sharded or on Slurm, and make the paper's tables.
     Suite(suite::SuiteArgs),
+    /// One episode driven over stdin/stdout by the Python package's Gymnasium environment
+    /// (`rco.Env`); takes `rco run`'s flags.
+    GymServe(Box<gym_serve::GymServeArgs>),
 }
 
 impl Command {
@@ -76,6 +79,7 @@ impl Command {
             Self::Dataset(a) => dataset::dataset(a),
             Self::EvalVlm(a) => eval_vlm::eval_vlm(a),
             Self::Suite(a) => suite::suite(a),
+            Self::GymServe(a) => gym_serve::gym_serve(*a),
         }
     }
 }

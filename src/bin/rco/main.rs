@@ -10,6 +10,7 @@ mod dataset;
 mod dynamics;
 mod eval_vlm;
 mod export_mjcf;
+mod gym_serve;
 mod interrupt;
 mod render;
 mod routes;

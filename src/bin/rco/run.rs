@@ -160,7 +160,7 @@ impl RunArgs {
     }
 
     /// The episode these flags describe.
-    fn config(self) -> anyhow::Result<RunConfig> {
+    pub fn config(self) -> anyhow::Result<RunConfig> {
         let wall_limit_s = match self.clock {
             Clock::System => Some(self.wall_limit_s.unwrap_or(1800.0)),
             Clock::Game => self.wall_limit_s,

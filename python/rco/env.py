@@ -1,0 +1,190 @@
+"""`rco.Env`: a Gymnasium environment whose episodes are rco's closed loop.
+
+Each `reset` starts `rco gym-serve` with the environment's settings (route, deficit, seed,
+LLM-RCO on or off, camera size, any further `rco run` flags); each `step` sends one control
+tick's action and reads the next observation. The reward is the change of the leaderboard's
+driving score (route completion × infraction penalty, 0..100), so an episode's return is its
+DS; `terminated` follows the leaderboard's end of a route (completed, blocked, off route,
+crashed), `truncated` a time limit or `close()`; `info` carries the running scores and the
+infractions so far, and at the end rco's whole result (`info["result"]`, the `rco run --json`
+object).
+"""
+
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+CAMERAS = ("rgb_left", "rgb_front", "rgb_right")
+TRUNCATING = {"timeout", "system_timeout", "interrupted"}
+
+
+def find_binary(binary=None):
+    """The `rco` binary: the argument, else `RCO_BIN`, else the repository's
+    `target/release/rco` beside this package, else `rco` on the PATH."""
+    candidates = [binary, os.environ.get("RCO_BIN")]
+    here = Path(__file__).resolve()
+    if len(here.parents) > 2:
+        candidates.append(str(here.parents[2] / "target" / "release" / "rco"))
+    candidates.append(shutil.which("rco"))
+    for c in candidates:
+        if c and Path(c).is_file() and os.access(c, os.X_OK):
+            return c
+    raise FileNotFoundError(
+        "no rco binary: build it (scripts/main or cargo build --release), or set RCO_BIN or "
+        "Env(binary=...)"
+    )
+
+
+class Env(gym.Env):
+    """rco's closed loop as a Gymnasium environment.
+
+    Action: `Box([0, 0, -1], [1, 1, 1])`, `[throttle, brake, steer]` (steer −1 full left).
+    Observation (`Dict`): the three painted camera frames (`rgb_left`, `rgb_front`,
+    `rgb_right`, uint8 H×W×3), `speed` (m/s), `imu` (CARLA's 7 values), `gnss` (lat, lon,
+    alt), `target_point` (the route 10 m ahead, car frame: x forward, y right, m) and
+    `command` (CARLA's road option: 1 left, 2 right, 3 straight, 4 lane follow).
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, route="downtown_05", deficit="none", seed=0, rco="off", width=320,
+                 height=240, extra_args=(), binary=None):
+        super().__init__()
+        self.binary = find_binary(binary)
+        self.route, self.deficit, self.rco = route, deficit, rco
+        self.width, self.height = int(width), int(height)
+        self.extra_args = list(extra_args)
+        self._seed = int(seed)
+        self._proc = None
+        self._last_obs = None
+        self._last_ds = 0.0
+        image = spaces.Box(0, 255, (self.height, self.width, 3), np.uint8)
+        # Bounds a car cannot leave: ±100 m/s, ±1000 m/s² or rad/s, the globe, ±1 km.
+        self.observation_space = spaces.Dict({
+            **{name: image for name in CAMERAS},
+            "speed": spaces.Box(-100.0, 100.0, (1,), np.float32),
+            "imu": spaces.Box(-1000.0, 1000.0, (7,), np.float32),
+            "gnss": spaces.Box(np.array([-90.0, -180.0, -1e4]), np.array([90.0, 180.0, 1e4]),
+                               dtype=np.float64),
+            "target_point": spaces.Box(-1000.0, 1000.0, (2,), np.float32),
+            "command": spaces.Discrete(4, start=1),
+        })
+        self.last_result = None
+        self.action_space = spaces.Box(
+            np.array([0.0, 0.0, -1.0], np.float32), np.array([1.0, 1.0, 1.0], np.float32),
+            dtype=np.float32)
+
+    # -- the pipe -----------------------------------------------------------------------
+    def _start(self):
+        args = [self.binary, "gym-serve", "--route", self.route, "--seed", str(self._seed),
+                "--deficit", self.deficit, "--rco", self.rco, "--width", str(self.width),
+                "--height", str(self.height), *self.extra_args]
+        self._proc = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+
+    def _read(self):
+        line = self._proc.stdout.readline()
+        if not line:
+            code = self._proc.wait()
+            raise RuntimeError(f"rco gym-serve ended without a result (exit status {code}); "
+                               "its stderr says why")
+        msg = json.loads(line)
+        blobs = [self._read_exact(n) for n in msg.get("blobs", [])]
+        return msg, blobs
+
+    def _read_exact(self, n):
+        data = self._proc.stdout.read(n)
+        if data is None or len(data) != n:
+            raise RuntimeError("rco gym-serve closed the pipe inside a frame")
+        return data
+
+    def _send(self, obj):
+        self._proc.stdin.write((json.dumps(obj) + "\n").encode())
+        self._proc.stdin.flush()
+
+    def _observation(self, msg, blobs):
+        obs = {}
+        for cam in msg["cameras"]:
+            h, w = cam["height"], cam["width"]
+            obs[CAMERAS[cam["camera"]]] = np.frombuffer(
+                blobs[cam["blob"]], dtype=np.uint8).reshape(h, w, 3).copy()
+        for name in CAMERAS:
+            obs.setdefault(name, np.zeros((self.height, self.width, 3), np.uint8))
+        obs["speed"] = np.array([msg["speed_mps"]], np.float32)
+        obs["imu"] = np.array(msg["imu"], np.float32)
+        obs["gnss"] = np.array(msg["gnss"], np.float64)
+        obs["target_point"] = np.array(msg["target_point"], np.float32)
+        obs["command"] = int(msg["command"])
+        return obs
+
+    @staticmethod
+    def _info(msg):
+        return {k: msg[k] for k in ("step", "time_s", "route_completion", "infraction_score",
+                                    "driving_score", "infractions")}
+
+    # -- Gymnasium ----------------------------------------------------------------------
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self._seed = int(seed)
+        self._stop()
+        self._start()
+        msg, blobs = self._read()
+        if msg.get("op") != "obs":
+            raise RuntimeError(f"rco gym-serve ended before the first observation: {msg}")
+        self._last_obs = self._observation(msg, blobs)
+        self._last_ds = float(msg["driving_score"])
+        return self._last_obs, self._info(msg)
+
+    def step(self, action):
+        if self._proc is None:
+            raise RuntimeError("step() before reset()")
+        a = np.asarray(action, dtype=np.float64).reshape(3)
+        self._send({"op": "act", "action": [float(x) for x in a]})
+        msg, blobs = self._read()
+        if msg["op"] == "obs":
+            obs = self._observation(msg, blobs)
+            ds = float(msg["driving_score"])
+            reward, self._last_ds, self._last_obs = ds - self._last_ds, ds, obs
+            return obs, reward, False, False, self._info(msg)
+        result = msg["result"]
+        self.last_result = result
+        self._proc.wait()
+        self._proc = None
+        reward = float(result["driving_score"]) - self._last_ds
+        truncated = result["end_reason"] in TRUNCATING
+        info = {"result": result, "route_completion": result["route_completion"],
+                "infraction_score": result["infraction_score"],
+                "driving_score": result["driving_score"], "infractions": result["infractions"]}
+        return self._last_obs, reward, not truncated, truncated, info
+
+    def close(self):
+        self._stop()
+        super().close()
+
+    def _stop(self):
+        """Ends a running episode (scored as interrupted; its result in `last_result`) and
+        its process."""
+        if self._proc is None:
+            return
+        proc = self._proc
+        try:
+            self._send({"op": "close"})
+            proc.stdin.close()
+            # One more observation may be on its way before the end.
+            while True:
+                msg, _ = self._read()
+                if msg.get("op") == "end":
+                    self.last_result = msg["result"]
+                    break
+            proc.wait(timeout=30)
+        except (OSError, ValueError, RuntimeError, subprocess.TimeoutExpired):
+            proc.kill()
+            proc.wait()
+        finally:
+            self._proc = None

@@ -1,0 +1,227 @@
+//! An agent driven from outside over a pipe: the Gym environment's side of `rco gym-serve`.
+//! Each control tick it writes what an agent may see (the three painted camera frames as raw
+//! RGB after a JSON line, speed, IMU, GNSS, the route's next target point and high-level
+//! command) with the running scores the environment's reward and `info` need (route
+//! completion, the infractions so far and the driving score they make), then reads the
+//! action. A closed pipe or `{"op": "close"}` stops the episode after the tick (scored as
+//! interrupted); a line that is not an action brakes and is reported in `failure`.
+
+use std::io::{BufRead, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+use serde_json::{Value, json};
+
+use super::python::frames::{carla_xy, compass_rad, lat_lon};
+use super::python::plan::RoadOption;
+use super::{Agent, Observation};
+use crate::closed_loop::{EpisodeSink, InfractionLine, RunResult};
+use crate::metrics::{Infraction, ScoringRules, route_completion, score_route};
+use crate::town::network::Turn;
+use crate::vehicle::Action;
+
+/// How far ahead along the route the target point lies (m).
+pub const TARGET_AHEAD_M: f64 = 10.0;
+
+/// How far before a junction its turn becomes the command (m).
+pub const COMMAND_AHEAD_M: f64 = 25.0;
+
+/// The infractions so far, as the monitor reports them (an [`EpisodeSink`]).
+#[derive(Debug, Default)]
+pub struct RunningScore {
+    /// The infractions so far.
+    pub infractions: Vec<Infraction>,
+}
+
+impl EpisodeSink for RunningScore {
+    fn infraction(&mut self, _time_s: f64, _step: u64, infraction: &Infraction) {
+        self.infractions.push(infraction.clone());
+    }
+}
+
+/// The agent at the far end of a pipe.
+pub struct RemoteAgent<R, W> {
+    input: R,
+    output: W,
+    score: Arc<Mutex<RunningScore>>,
+    stop: Arc<AtomicBool>,
+    steps: u64,
+    failure: Option<String>,
+    reason: String,
+}
+
+impl<R, W> std::fmt::Debug for RemoteAgent<R, W> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RemoteAgent")
+            .field("steps", &self.steps)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<R: BufRead, W: Write> RemoteAgent<R, W> {
+    /// An agent reading actions from `input`, writing observations to `output`; `stop` is
+    /// the episode's interrupt flag, raised when the far end closes.
+    pub fn new(
+        input: R,
+        output: W,
+        score: Arc<Mutex<RunningScore>>,
+        stop: Arc<AtomicBool>,
+    ) -> Self {
+        Self {
+            input,
+            output,
+            score,
+            stop,
+            steps: 0,
+            failure: None,
+            reason: String::new(),
+        }
+    }
+
+    /// Writes the episode's end: `{"op": "end", "result": …}`.
+    ///
+    /// # Errors
+    /// The pipe's error.
+    pub fn send_end(&mut self, result: &RunResult) -> std::io::Result<()> {
+        let msg = json!({"op": "end", "result": result});
+        writeln!(self.output, "{msg}")?;
+        self.output.flush()
+    }
+
+    fn observation<'o>(&self, obs: &'o Observation<'o>) -> (Value, Vec<&'o [u8]>) {
+        let ego = &obs.ego;
+        let nav = obs.navigation;
+        let target = nav.path_ahead_car(ego, TARGET_AHEAD_M, 1)[1];
+        let command = nav
+            .junctions
+            .iter()
+            .find(|j| {
+                j.s_m - nav.progress_m < COMMAND_AHEAD_M
+                    && j.s_m + 2.0 * j.radius_m > nav.progress_m
+            })
+            .map_or(RoadOption::LaneFollow, |j| match j.turn {
+                Turn::Left | Turn::UTurn => RoadOption::Left,
+                Turn::Right => RoadOption::Right,
+                Turn::Straight => RoadOption::Straight,
+            });
+        let length = nav.path.length_m();
+        let rc = route_completion(nav.progress_m, length, length - nav.progress_m);
+        let (ds, is, infractions) = match self.score.lock() {
+            Ok(s) => {
+                let scores = score_route(&s.infractions, rc, ScoringRules::default());
+                let lines: Vec<InfractionLine> =
+                    s.infractions.iter().map(InfractionLine::of).collect();
+                (scores.driving_score, scores.infraction_score, lines)
+            }
+            Err(_) => (0.0, 0.0, Vec::new()),
+        };
+        let [lat, lon] = lat_lon(ego.x_m, ego.y_m);
+        let mut cameras = Vec::with_capacity(obs.views.len());
+        let mut blobs = Vec::with_capacity(obs.views.len());
+        for v in obs.views {
+            cameras.push(json!({"camera": v.camera, "width": v.frame.width, "height": v.frame.height, "blob": blobs.len()}));
+            blobs.push(v.frame.rgb.as_slice());
+        }
+        let msg = json!({
+            "op": "obs",
+            "step": self.steps,
+            "time_s": obs.time_s,
+            "speed_mps": ego.speed_mps,
+            "imu": [ego.accel_x_mps2, -ego.accel_y_mps2, 9.81, 0.0, 0.0, -ego.yaw_rate_rps, compass_rad(ego.yaw_rad)],
+            "gnss": [lat, lon, 0.0],
+            "position": carla_xy(ego.x_m, ego.y_m),
+            // The car frame as CARLA's agents use it: x forward, y right.
+            "target_point": [target[0], -target[1]],
+            "command": command as i32,
+            "route_completion": rc,
+            "infraction_score": is,
+            "driving_score": ds,
+            "infractions": infractions,
+            "cameras": cameras,
+            "blobs": blobs.iter().map(|b| b.len()).collect::<Vec<_>>(),
+        });
+        (msg, blobs)
+    }
+
+    fn exchange<'o>(&mut self, obs: &'o Observation<'o>) -> Result<Option<Action>, String> {
+        let (msg, blobs) = self.observation(obs);
+        let write = (|| -> std::io::Result<()> {
+            writeln!(self.output, "{msg}")?;
+            for b in &blobs {
+                self.output.write_all(b)?;
+            }
+            self.output.flush()
+        })();
+        if write.is_err() {
+            return Ok(None);
+        }
+        let mut line = String::new();
+        match self.input.read_line(&mut line) {
+            Ok(0) | Err(_) => return Ok(None),
+            Ok(_) => {}
+        }
+        let reply: Value = serde_json::from_str(&line)
+            .map_err(|e| format!("the environment sent a line that is not JSON ({e})"))?;
+        match reply.get("op").and_then(Value::as_str) {
+            Some("close") => Ok(None),
+            Some("act") => {
+                let a = reply
+                    .get("action")
+                    .and_then(Value::as_array)
+                    .cloned()
+                    .unwrap_or_default();
+                let v: Vec<f64> = a.iter().filter_map(Value::as_f64).collect();
+                if v.len() != 3 || !v.iter().all(|x| x.is_finite()) {
+                    return Err(format!(
+                        "an action is [throttle, brake, steer], finite: {reply}"
+                    ));
+                }
+                Ok(Some(Action {
+                    throttle: v[0].clamp(0.0, 1.0),
+                    brake: v[1].clamp(0.0, 1.0),
+                    steer: v[2].clamp(-1.0, 1.0),
+                }))
+            }
+            _ => Err(format!(
+                "the environment sent neither an action nor close: {reply}"
+            )),
+        }
+    }
+}
+
+impl<R: BufRead, W: Write> Agent for RemoteAgent<R, W> {
+    fn name(&self) -> &'static str {
+        "gym"
+    }
+
+    fn act(&mut self, obs: &Observation<'_>) -> Action {
+        if self.failure.is_some() || self.stop.load(Ordering::Relaxed) {
+            return Action::FULL_BRAKE;
+        }
+        let action = match self.exchange(obs) {
+            Ok(Some(a)) => a,
+            Ok(None) => {
+                self.stop.store(true, Ordering::Relaxed);
+                Action::FULL_BRAKE
+            }
+            Err(e) => {
+                self.failure = Some(e);
+                Action::FULL_BRAKE
+            }
+        };
+        self.steps += 1;
+        self.reason = format!(
+            "gym: throttle {:.2} brake {:.2} steer {:.2}",
+            action.throttle, action.brake, action.steer
+        );
+        action
+    }
+
+    fn last_reason(&self) -> &str {
+        &self.reason
+    }
+
+    fn failure(&self) -> Option<&str> {
+        self.failure.as_deref()
+    }
+}

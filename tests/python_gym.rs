@@ -1,0 +1,139 @@
+//! The Python package's Gymnasium environment (`python/rco/`, `rco.Env` over `rco gym-serve`):
+//! it passes Gymnasium's own `check_env`, its observations and running scores are what the
+//! docs say, and an episode driven from Python ends in the same state (the same digest) as
+//! the same actions driven through the library's closed loop.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use rco::agent::python::PythonAgentSpec;
+use rco::closed_loop::{RunConfig, run};
+use serde_json::Value;
+
+/// The test venv's Python with gymnasium (`scripts/provision-python`); none outside CI when
+/// it is not there.
+fn python_with_gymnasium() -> Option<PathBuf> {
+    let p = std::env::var_os("RCO_PYTHON").map_or_else(
+        || {
+            PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/.cache/pyenv/bin/python"
+            ))
+        },
+        PathBuf::from,
+    );
+    let ok = Command::new(&p)
+        .args(["-c", "import gymnasium, numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "no Python with gymnasium under CI: run scripts/test"
+        );
+        eprintln!("skipped: no Python with gymnasium");
+        return None;
+    }
+    Some(p)
+}
+
+fn python_script(py: &Path, code: &str) -> Value {
+    let repo = env!("CARGO_MANIFEST_DIR");
+    let out = Command::new(py)
+        .arg("-c")
+        .arg(code)
+        .env("PYTHONPATH", Path::new(repo).join("python"))
+        .env("RCO_BIN", env!("CARGO_BIN_EXE_rco"))
+        .output()
+        .expect("python runs");
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    serde_json::from_str(stdout.lines().last().unwrap_or("")).expect("the script prints JSON")
+}
+
+/// Steps of constant action the episode takes before `close()`.
+const STEPS: usize = 60;
+
+#[test]
+fn the_environment_passes_check_env_and_matches_the_closed_loop() {
+    let Some(py) = python_with_gymnasium() else {
+        return;
+    };
+    let v = python_script(
+        &py,
+        &format!(
+            r#"
+import json, warnings
+import numpy as np
+from gymnasium.utils.env_checker import check_env
+import rco
+env = rco.Env()
+with warnings.catch_warnings():
+    warnings.simplefilter("error")  # no warning of check_env's either
+    check_env(env, skip_render_check=True)
+obs, info = env.reset(seed=3)
+assert env.observation_space.contains(obs)
+rewards, tps = [], []
+for i in range({STEPS}):
+    obs, r, term, trunc, info = env.step(np.array([0.6, 0.0, 0.0], np.float32))
+    assert not term and not trunc
+    rewards.append(r)
+    tps.append(obs["target_point"].tolist())
+env.close()
+res = env.last_result
+print(json.dumps({{"return": sum(rewards), "ds": info["driving_score"], "rc": info["route_completion"],
+    "digest": res["digest"], "end": res["end_reason"], "agent": res["agent"], "seed": res["seed"],
+    "speed": float(obs["speed"][0]), "target": tps[-1], "command": obs["command"],
+    "front_mean": float(obs["rgb_front"].mean())}}))
+"#
+        ),
+    );
+    assert_eq!(v["end"], "interrupted");
+    assert_eq!(v["agent"], "gym");
+    assert_eq!(v["seed"], 3);
+    // No infraction: the running DS is the running RC, and the return adds up to it.
+    let (ret, ds, rc) = (
+        v["return"].as_f64().unwrap(),
+        v["ds"].as_f64().unwrap(),
+        v["rc"].as_f64().unwrap(),
+    );
+    assert!(
+        rc > 0.5 && (ds - rc).abs() < 1e-9 && (ret - ds).abs() < 1e-6,
+        "{v}"
+    );
+    assert!(v["speed"].as_f64().unwrap() > 2.0, "{v}");
+    let target = v["target"].as_array().unwrap();
+    assert!(
+        (target[0].as_f64().unwrap() - 10.0).abs() < 1.5,
+        "10 m ahead: {v}"
+    );
+    let mean = v["front_mean"].as_f64().unwrap();
+    assert!(mean > 20.0 && mean < 230.0, "{v}");
+
+    // The same actions through the library's closed loop (a Python agent replaying them,
+    // then braking for the tick the close took): the same final state.
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("replay.py");
+    std::fs::write(
+        &script,
+        format!(
+            "class Replay:\n    def setup(self, path):\n        self.n = 0\n    def sensors(self):\n        return []\n    def run_step(self, data, t):\n        self.n += 1\n        if self.n <= {STEPS}:\n            return {{'throttle': 0.6, 'brake': 0.0, 'steer': 0.0}}\n        return {{'throttle': 0.0, 'brake': 1.0, 'steer': 0.0}}\n"
+        ),
+    )
+    .unwrap();
+    let mut spec = PythonAgentSpec::parse(&format!("python:{}:Replay", script.display())).unwrap();
+    spec.python = py;
+    let config = RunConfig {
+        python_agent: Some(spec),
+        seed: 3,
+        // STEPS ticks of the action and one of braking, at 20 Hz.
+        max_game_s: Some((STEPS as f64 + 1.0) * 0.05 - 1e-6),
+        ..Default::default()
+    };
+    let r = run(&config, |_, _, _| {}).expect("the episode runs");
+    assert_eq!(r.digest, v["digest"].as_str().unwrap(), "{r:?}");
+}
