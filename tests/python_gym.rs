@@ -79,7 +79,7 @@ obs, info = env.reset(seed=3)
 assert env.observation_space.contains(obs)
 rewards, tps = [], []
 for i in range({STEPS}):
-    obs, r, term, trunc, info = env.step(np.array([0.6, 0.0, 0.0], np.float32))
+    obs, r, term, trunc, info = env.step(np.array([0.625, 0.0, 0.0], np.float32))
     assert not term and not trunc
     rewards.append(r)
     tps.append(obs["target_point"].tolist())
@@ -115,13 +115,14 @@ print(json.dumps({{"return": sum(rewards), "ds": info["driving_score"], "rc": in
     assert!(mean > 20.0 && mean < 230.0, "{v}");
 
     // The same actions through the library's closed loop (a Python agent replaying them,
-    // then braking for the tick the close took): the same final state.
+    // then braking for the tick the close took): the same final state. (0.625 is exact in
+    // float32, the action space's type.)
     let dir = tempfile::tempdir().unwrap();
     let script = dir.path().join("replay.py");
     std::fs::write(
         &script,
         format!(
-            "class Replay:\n    def setup(self, path):\n        self.n = 0\n    def sensors(self):\n        return []\n    def run_step(self, data, t):\n        self.n += 1\n        if self.n <= {STEPS}:\n            return {{'throttle': 0.6, 'brake': 0.0, 'steer': 0.0}}\n        return {{'throttle': 0.0, 'brake': 1.0, 'steer': 0.0}}\n"
+            "class Replay:\n    def setup(self, path):\n        self.n = 0\n    def sensors(self):\n        return []\n    def run_step(self, data, t):\n        self.n += 1\n        if self.n <= {STEPS}:\n            return {{'throttle': 0.625, 'brake': 0.0, 'steer': 0.0}}\n        return {{'throttle': 0.0, 'brake': 1.0, 'steer': 0.0}}\n"
         ),
     )
     .unwrap();
