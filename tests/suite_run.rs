@@ -436,3 +436,71 @@ fn shard_folders_merge_into_one_and_mixed_ones_are_refused() {
         "{text}"
     );
 }
+
+#[test]
+fn a_python_agent_drives_in_a_suite_from_beside_the_suite_file() {
+    let py = std::env::var("RCO_PYTHON").unwrap_or_else(|_| {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/.cache/pyenv/bin/python").to_owned()
+    });
+    if !std::process::Command::new(&py)
+        .args(["-c", "import numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success())
+    {
+        assert!(std::env::var_os("CI").is_none(), "no Python with numpy under CI");
+        eprintln!("skipped: no Python with numpy");
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("scratch");
+    std::fs::create_dir(tmp.path().join("agents")).expect("mkdir");
+    let agent = tmp.path().join("agents/creep.py");
+    let creep = "class Creep:\n    def setup(self, path): pass\n    def sensors(self): return []\n    def run_step(self, data, t):\n        return {'throttle': 0.3, 'brake': 0.0, 'steer': 0.0}\n";
+    std::fs::write(&agent, creep).expect("write");
+    let text = support::suites::doc_short_suite(
+        "py",
+        &["aggressive", "python:agents/creep.py:Creep"],
+        &[0],
+        3.0,
+    ) + &format!("agent_python = {py:?}\n");
+    let s = Suite::parse(&text, "py.toml", Some(tmp.path().to_owned())).expect("parses");
+    let e = suite::expand(&s).expect("expands");
+    assert_eq!(e.len(), 2);
+    assert!(e[1].id.contains("/python-creep-Creep/"), "{}", e[1].id);
+    // The agent's code is in the hash: a changed agent runs again.
+    std::fs::write(&agent, creep.replace("0.3", "0.4")).expect("write");
+    let changed = suite::expand(&s).expect("expands");
+    assert_eq!(changed[0].hash, e[0].hash);
+    assert_ne!(changed[1].hash, e[1].hash);
+    std::fs::write(&agent, creep).expect("write");
+
+    let dir = prepare(tmp.path().join("out").as_path(), &s, &e);
+    let summary = suite::run_suite(
+        "py",
+        &e,
+        &dir,
+        &suite::ClosedLoopRunner::default(),
+        RunOptions::default(),
+        &|_| {},
+    )
+    .expect("runs");
+    assert_eq!((summary.finished, summary.failed), (2, 0), "{summary:?}");
+    let results: Vec<serde_json::Value> = dir
+        .records()
+        .expect("records")
+        .into_values()
+        .filter_map(|r| r.result)
+        .collect();
+    assert!(
+        results
+            .iter()
+            .any(|r| r["agent"] == "python:creep.py:Creep" && r["game_time_s"].as_f64() >= Some(2.9)),
+        "{results:?}"
+    );
+    let bad = support::suites::doc_short_suite("py", &["python:agents/missing.py:X"], &[0], 3.0);
+    let s = Suite::parse(&bad, "py.toml", Some(tmp.path().to_owned())).expect("parses");
+    let err = suite::expand(&s).expect_err("a missing agent file");
+    assert!(err.to_string().contains("missing.py"), "{err}");
+    let unknown = support::suites::doc_short_suite("py", &["nobody"], &[0], 3.0);
+    let err = Suite::parse(&unknown, "py.toml", None).expect_err("an unknown agent");
+    assert!(err.to_string().contains("python:FILE.py:ClassName"), "{err}");
+}

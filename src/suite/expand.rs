@@ -9,7 +9,9 @@
 use serde::{Deserialize, Serialize};
 use sha2::Digest as _;
 
-use super::file::{Clock, Configuration, Module, RunSettings, Suite};
+use std::path::PathBuf;
+
+use super::file::{Clock, Configuration, Module, RunSettings, Suite, SuiteAgent};
 use super::{RCO_VERSION, SuiteError};
 use crate::agent::AgentKind;
 use crate::closed_loop::{RcoSetup, ReasonerKind, RunConfig};
@@ -52,7 +54,10 @@ pub struct Episode {
     /// The route's length (m), for the expected cost; none if the route does not load.
     pub route_length_m: Option<f64>,
     /// The agent.
-    pub agent: AgentKind,
+    pub agent: SuiteAgent,
+    /// A Python agent's file, resolved, with the SHA-256 of its text (in the hash, so that a
+    /// changed agent runs again); none for a built-in agent.
+    pub agent_script: Option<(PathBuf, String)>,
     /// The configuration's name.
     pub configuration: String,
     /// The deficit (class `none` without one).
@@ -91,9 +96,37 @@ impl Episode {
             })?),
             None => None,
         };
+        let (agent, python_agent) = match (&self.agent, &self.agent_script) {
+            (SuiteAgent::Builtin(kind), _) => (*kind, None),
+            (SuiteAgent::Python { class, .. }, Some((script, _))) => {
+                let mut spec = crate::agent::python::PythonAgentSpec::parse(&format!(
+                    "python:{}:{class}",
+                    script.display()
+                ))
+                .ok_or_else(|| SuiteError::Invalid {
+                    origin: self.id.clone(),
+                    field: "agents".into(),
+                    message: "not a python: agent".into(),
+                })?;
+                spec.class.clone_from(class);
+                spec.script.clone_from(script);
+                if let Some(py) = &s.agent_python {
+                    spec.python.clone_from(py);
+                }
+                (AgentKind::Aggressive, Some(spec))
+            }
+            (SuiteAgent::Python { .. }, None) => {
+                return Err(SuiteError::Invalid {
+                    origin: self.id.clone(),
+                    field: "agents".into(),
+                    message: "a Python agent without its file".into(),
+                });
+            }
+        };
         Ok(RunConfig {
             route: self.route_source.clone(),
-            agent: self.agent,
+            agent,
+            python_agent,
             deficit: self.deficit,
             seed: self.seed,
             density: s.density,
@@ -263,7 +296,8 @@ pub fn expand(suite: &Suite) -> Result<Vec<Episode>, SuiteError> {
     let mut ids = std::collections::BTreeSet::new();
     for &seed in &f.seeds {
         for (set, routes) in &sets {
-            for &agent in &f.agents {
+            for agent in &f.agents {
+                let agent_script = agent_script(suite, agent)?;
                 for (name, rco, deficits) in &configs {
                     for deficit in deficits {
                         for route in routes {
@@ -276,7 +310,8 @@ pub fn expand(suite: &Suite) -> Result<Vec<Episode>, SuiteError> {
                                 route_source: route.source.clone(),
                                 route_sha256: route.sha256.clone(),
                                 route_length_m: route.length_m,
-                                agent,
+                                agent: agent.clone(),
+                                agent_script: agent_script.clone(),
                                 configuration: name.clone(),
                                 deficit: DeficitConfig { seed, ..*deficit },
                                 rco: rco.clone(),
@@ -307,13 +342,59 @@ pub fn expand(suite: &Suite) -> Result<Vec<Episode>, SuiteError> {
     Ok(episodes)
 }
 
-/// The agent's name.
-pub(crate) fn agent_key(agent: AgentKind) -> &'static str {
+/// A built-in agent's name.
+pub(crate) fn agent_kind_key(agent: AgentKind) -> &'static str {
     match agent {
         AgentKind::Aggressive => "aggressive",
         AgentKind::Cautious => "cautious",
         AgentKind::Expert => "expert",
     }
+}
+
+/// The agent's name in ids and tables: a built-in agent's name, `python-STEM-Class` for a
+/// Python agent (no `/` or `:`, so the id stays a path).
+pub(crate) fn agent_key(agent: &SuiteAgent) -> String {
+    match agent {
+        SuiteAgent::Builtin(k) => agent_kind_key(*k).to_owned(),
+        SuiteAgent::Python { script, class } => {
+            let stem = script
+                .file_stem()
+                .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+            let clean = |t: &str| -> String {
+                t.chars()
+                    .map(|c| {
+                        if c.is_alphanumeric() || c == '_' {
+                            c
+                        } else {
+                            '_'
+                        }
+                    })
+                    .collect()
+            };
+            if class.is_empty() {
+                format!("python-{}", clean(&stem))
+            } else {
+                format!("python-{}-{}", clean(&stem), clean(class))
+            }
+        }
+    }
+}
+
+/// A Python agent's file resolved beside the suite file, with its text's hash.
+fn agent_script(
+    suite: &Suite,
+    agent: &SuiteAgent,
+) -> Result<Option<(PathBuf, String)>, SuiteError> {
+    let SuiteAgent::Python { script, .. } = agent else {
+        return Ok(None);
+    };
+    let path = suite.resolve(script);
+    let text = std::fs::read(&path).map_err(|e| SuiteError::Invalid {
+        origin: suite.origin.clone(),
+        field: "agents".into(),
+        message: format!("the Python agent {}: {e}", path.display()),
+    })?;
+    Ok(Some((path, sha256_hex(&text))))
 }
 
 /// The hash of everything that decides an episode's result, and the rco version.
@@ -325,6 +406,7 @@ fn hash(suite: &str, e: &Episode) -> String {
         "route": e.route,
         "route_sha256": e.route_sha256,
         "agent": e.agent,
+        "agent_sha256": e.agent_script.as_ref().map(|(_, h)| h),
         "configuration": e.configuration,
         "deficit": e.deficit,
         "rco": e.rco,

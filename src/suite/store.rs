@@ -64,7 +64,7 @@ impl Manifest {
                     hash: e.hash.clone(),
                     route_set: e.route_set.clone(),
                     route: e.route.clone(),
-                    agent: super::expand::agent_key(e.agent).to_owned(),
+                    agent: super::expand::agent_key(&e.agent),
                     configuration: e.configuration.clone(),
                     deficit: e.deficit_label(),
                     seed: e.seed,
