@@ -447,7 +447,10 @@ fn a_python_agent_drives_in_a_suite_from_beside_the_suite_file() {
         .output()
         .is_ok_and(|o| o.status.success())
     {
-        assert!(std::env::var_os("CI").is_none(), "no Python with numpy under CI");
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "no Python with numpy under CI"
+        );
         eprintln!("skipped: no Python with numpy");
         return;
     }
@@ -491,9 +494,9 @@ fn a_python_agent_drives_in_a_suite_from_beside_the_suite_file() {
         .filter_map(|r| r.result)
         .collect();
     assert!(
-        results
-            .iter()
-            .any(|r| r["agent"] == "python:creep.py:Creep" && r["game_time_s"].as_f64() >= Some(2.9)),
+        results.iter().any(
+            |r| r["agent"] == "python:creep.py:Creep" && r["game_time_s"].as_f64() >= Some(2.9)
+        ),
         "{results:?}"
     );
     let bad = support::suites::doc_short_suite("py", &["python:agents/missing.py:X"], &[0], 3.0);
@@ -502,5 +505,8 @@ fn a_python_agent_drives_in_a_suite_from_beside_the_suite_file() {
     assert!(err.to_string().contains("missing.py"), "{err}");
     let unknown = support::suites::doc_short_suite("py", &["nobody"], &[0], 3.0);
     let err = Suite::parse(&unknown, "py.toml", None).expect_err("an unknown agent");
-    assert!(err.to_string().contains("python:FILE.py:ClassName"), "{err}");
+    assert!(
+        err.to_string().contains("python:FILE.py:ClassName"),
+        "{err}"
+    );
 }

@@ -399,19 +399,22 @@ fn agent_script(
 
 /// The hash of everything that decides an episode's result, and the rco version.
 fn hash(suite: &str, e: &Episode) -> String {
-    let input = serde_json::json!({
+    let mut input = serde_json::json!({
         "rco_version": RCO_VERSION,
         "suite": suite,
         "route_set": e.route_set,
         "route": e.route,
         "route_sha256": e.route_sha256,
         "agent": e.agent,
-        "agent_sha256": e.agent_script.as_ref().map(|(_, h)| h),
         "configuration": e.configuration,
         "deficit": e.deficit,
         "rco": e.rco,
         "seed": e.seed,
         "settings": e.settings,
     });
+    // A Python agent's code decides its results; built-in agents' hashes stay as they were.
+    if let Some((_, sha)) = &e.agent_script {
+        input["agent_sha256"] = serde_json::json!(sha);
+    }
     sha256_hex(input.to_string().as_bytes())[..16].to_owned()
 }
