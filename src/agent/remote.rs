@@ -12,12 +12,11 @@ use std::sync::{Arc, Mutex};
 
 use serde_json::{Value, json};
 
-use super::python::frames::{carla_xy, compass_rad, lat_lon};
+use super::python::frames::{carla_xy, gnss, imu};
 use super::python::plan::RoadOption;
 use super::{Agent, Observation};
 use crate::closed_loop::{EpisodeSink, InfractionLine, RunResult};
 use crate::metrics::{Infraction, ScoringRules, route_completion, score_route};
-use crate::town::network::Turn;
 use crate::vehicle::Action;
 
 /// How far ahead along the route the target point lies (m).
@@ -99,11 +98,7 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
                 j.s_m - nav.progress_m < COMMAND_AHEAD_M
                     && j.s_m + 2.0 * j.radius_m > nav.progress_m
             })
-            .map_or(RoadOption::LaneFollow, |j| match j.turn {
-                Turn::Left | Turn::UTurn => RoadOption::Left,
-                Turn::Right => RoadOption::Right,
-                Turn::Straight => RoadOption::Straight,
-            });
+            .map_or(RoadOption::LaneFollow, |j| RoadOption::of_turn(j.turn));
         let length = nav.path.length_m();
         let rc = route_completion(nav.progress_m, length, length - nav.progress_m);
         let (ds, is, infractions) = match self.score.lock() {
@@ -115,7 +110,6 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
             }
             Err(_) => (0.0, 0.0, Vec::new()),
         };
-        let [lat, lon] = lat_lon(ego.x_m, ego.y_m);
         let mut cameras = Vec::with_capacity(obs.views.len());
         let mut blobs = Vec::with_capacity(obs.views.len());
         for v in obs.views {
@@ -127,8 +121,8 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
             "step": self.steps,
             "time_s": obs.time_s,
             "speed_mps": ego.speed_mps,
-            "imu": [ego.accel_x_mps2, -ego.accel_y_mps2, 9.81, 0.0, 0.0, -ego.yaw_rate_rps, compass_rad(ego.yaw_rad)],
-            "gnss": [lat, lon, 0.0],
+            "imu": imu(ego),
+            "gnss": gnss(ego),
             "position": carla_xy(ego.x_m, ego.y_m),
             // The car frame as CARLA's agents use it: x forward, y right.
             "target_point": [target[0], -target[1]],

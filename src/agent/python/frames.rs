@@ -29,6 +29,26 @@ pub fn compass_rad(yaw_rad: f64) -> f64 {
     (std::f64::consts::FRAC_PI_2 - yaw_rad).rem_euclid(std::f64::consts::TAU)
 }
 
+/// CARLA's IMU reading for the car: accelerometer x, y, z (m/s², x forward, y right, z up,
+/// gravity's reaction on z), gyroscope x, y, z (rad/s; z clockwise), compass (rad).
+pub fn imu(ego: &crate::vehicle::EgoState) -> [f64; 7] {
+    [
+        ego.accel_x_mps2,
+        -ego.accel_y_mps2,
+        9.81,
+        0.0,
+        0.0,
+        -ego.yaw_rate_rps,
+        compass_rad(ego.yaw_rad),
+    ]
+}
+
+/// CARLA's GNSS reading for the car: latitude, longitude (degrees), altitude (m).
+pub fn gnss(ego: &crate::vehicle::EgoState) -> [f64; 3] {
+    let [lat, lon] = lat_lon(ego.x_m, ego.y_m);
+    [lat, lon, 0.0]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

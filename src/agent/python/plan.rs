@@ -25,6 +25,17 @@ pub enum RoadOption {
     LaneFollow = 4,
 }
 
+impl RoadOption {
+    /// The option of a junction's turn.
+    pub fn of_turn(turn: Turn) -> Self {
+        match turn {
+            Turn::Left | Turn::UTurn => Self::Left,
+            Turn::Right => Self::Right,
+            Turn::Straight => Self::Straight,
+        }
+    }
+}
+
 /// One point of the plan.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanPoint {
@@ -51,12 +62,7 @@ pub fn global_plan(plan: &RoutePlan) -> Vec<PlanPoint> {
                 .copied()
                 .find(|&s| s > j.s_m + 0.1)
                 .unwrap_or(j.s_m + 10.0);
-            let option = match j.turn {
-                Turn::Left | Turn::UTurn => RoadOption::Left,
-                Turn::Right => RoadOption::Right,
-                Turn::Straight => RoadOption::Straight,
-            };
-            (j.s_m, exit, option)
+            (j.s_m, exit, RoadOption::of_turn(j.turn))
         })
         .collect();
     let count = (length / PLAN_SPACING_M).ceil().max(1.0) as usize;

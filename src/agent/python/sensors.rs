@@ -6,7 +6,7 @@
 
 use serde_json::{Value, json};
 
-use super::frames::{carla_yaw_deg, compass_rad, lat_lon};
+use super::frames::{carla_yaw_deg, gnss, imu};
 use crate::perception::CameraView;
 use crate::render::Pinhole;
 use crate::vehicle::EgoState;
@@ -238,18 +238,8 @@ pub fn input_data(
             Sensor::Speedometer { id } => {
                 json!({"id": id, "kind": "dict", "value": {"speed": ego.speed_mps}})
             }
-            Sensor::Imu { id } => {
-                // CARLA's axes: x forward, y right, z up; gravity's reaction on z.
-                json!({"id": id, "kind": "array", "values": [
-                    ego.accel_x_mps2, -ego.accel_y_mps2, 9.81,
-                    0.0, 0.0, -ego.yaw_rate_rps,
-                    compass_rad(ego.yaw_rad),
-                ]})
-            }
-            Sensor::Gnss { id } => {
-                let [lat, lon] = lat_lon(ego.x_m, ego.y_m);
-                json!({"id": id, "kind": "array", "values": [lat, lon, 0.0]})
-            }
+            Sensor::Imu { id } => json!({"id": id, "kind": "array", "values": imu(ego)}),
+            Sensor::Gnss { id } => json!({"id": id, "kind": "array", "values": gnss(ego)}),
         });
     }
     (list, blobs)
