@@ -487,7 +487,6 @@ fn a_red_read_while_the_base_agent_drove_reaches_the_planner_once_the_head_is_ou
             ego: ego(),
             detections: &[],
             views: &[],
-            views: &[],
             stop_line_m: None,
             navigation: nav,
             privileged: None,
