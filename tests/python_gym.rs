@@ -1,6 +1,6 @@
 //! The Python package's Gymnasium environment (`python/rco/`, `rco.Env` over `rco gym-serve`):
-//! it passes Gymnasium's own `check_env`, its observations and running scores are what the
-//! docs say, and an episode driven from Python ends in the same state (the same digest) as
+//! it passes Gymnasium's own `check_env` (with and without privileged sensors), its observations
+//! and running scores are what the docs say, and an episode driven from Python ends in the same state (the same digest) as
 //! the same actions driven through the library's closed loop.
 
 use std::path::{Path, PathBuf};
@@ -85,10 +85,21 @@ for i in range({STEPS}):
     tps.append(obs["target_point"].tolist())
 env.close()
 res = env.last_result
+penv = rco.Env(privileged=True)
+with warnings.catch_warnings():
+    warnings.simplefilter("error")
+    check_env(penv, skip_render_check=True)
+pobs, _ = penv.reset(seed=3)
+depth, seg = pobs["depth_front"], pobs["segmentation_front"]
+priv = {{"depth_shape": list(depth.shape), "depth_min": float(depth.min()),
+    "seg_sky": bool((seg == -1).any()), "seg_objects": int(len(np.unique(seg[seg >= 0])))}}
+penv.close()
+priv["flag"] = penv.last_result["privileged_sensors"]
 print(json.dumps({{"return": sum(rewards), "ds": info["driving_score"], "rc": info["route_completion"],
     "digest": res["digest"], "end": res["end_reason"], "agent": res["agent"], "seed": res["seed"],
     "speed": float(obs["speed"][0]), "target": tps[-1], "command": obs["command"],
-    "front_mean": float(obs["rgb_front"].mean())}}))
+    "front_mean": float(obs["rgb_front"].mean()), "privileged": priv,
+    "plain_flag": res["privileged_sensors"], "plain_keys": sorted(obs)}}))
 "#
         ),
     );
@@ -113,6 +124,15 @@ print(json.dumps({{"return": sum(rewards), "ds": info["driving_score"], "rc": in
     );
     let mean = v["front_mean"].as_f64().unwrap();
     assert!(mean > 20.0 && mean < 230.0, "{v}");
+    // Privileged sensors only when asked for, and the result says so.
+    assert_eq!(v["plain_flag"], false);
+    assert!(!v["plain_keys"].to_string().contains("depth"), "{v}");
+    let p = &v["privileged"];
+    assert_eq!(p["flag"], true);
+    assert_eq!(p["depth_shape"], serde_json::json!([240, 320]));
+    assert!(p["depth_min"].as_f64().unwrap() > 0.0, "{p}");
+    assert_eq!(p["seg_sky"], true);
+    assert!(p["seg_objects"].as_u64().unwrap() >= 3, "{p}");
 
     // The same actions through the library's closed loop (a Python agent replaying them,
     // then braking for the tick the close took): the same final state. (0.625 is exact in

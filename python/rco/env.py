@@ -54,12 +54,13 @@ class Env(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, route="downtown_05", deficit="none", seed=0, rco="off", width=320,
-                 height=240, extra_args=(), binary=None):
+                 height=240, privileged=False, extra_args=(), binary=None):
         super().__init__()
         self.binary = find_binary(binary)
         self.route, self.deficit, self.rco = route, deficit, rco
         self.width, self.height = int(width), int(height)
         self.extra_args = list(extra_args)
+        self.privileged = bool(privileged)
         self._seed = int(seed)
         self._proc = None
         self._last_obs = None
@@ -74,6 +75,13 @@ class Env(gym.Env):
                                dtype=np.float64),
             "target_point": spaces.Box(-1000.0, 1000.0, (2,), np.float32),
             "command": spaces.Discrete(4, start=1),
+            # Privileged, only when asked for: depth along the optical axis (m) and the
+            # object index per pixel (−1 sky).
+            **({f"depth_{c[4:]}": spaces.Box(0.0, 1e4, (self.height, self.width), np.float32)
+                for c in CAMERAS} if self.privileged else {}),
+            **({f"segmentation_{c[4:]}": spaces.Box(-1, 2**31 - 1, (self.height, self.width),
+                                                    np.int32)
+                for c in CAMERAS} if self.privileged else {}),
         })
         self.last_result = None
         self.action_space = spaces.Box(
@@ -84,7 +92,8 @@ class Env(gym.Env):
     def _start(self):
         args = [self.binary, "gym-serve", "--route", self.route, "--seed", str(self._seed),
                 "--deficit", self.deficit, "--rco", self.rco, "--width", str(self.width),
-                "--height", str(self.height), *self.extra_args]
+                "--height", str(self.height),
+                *(["--privileged-sensors"] if self.privileged else []), *self.extra_args]
         self._proc = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
 
     def _read(self):
@@ -111,10 +120,20 @@ class Env(gym.Env):
         obs = {}
         for cam in msg["cameras"]:
             h, w = cam["height"], cam["width"]
-            obs[CAMERAS[cam["camera"]]] = np.frombuffer(
-                blobs[cam["blob"]], dtype=np.uint8).reshape(h, w, 3).copy()
+            name = CAMERAS[cam["camera"]]
+            obs[name] = np.frombuffer(blobs[cam["blob"]], dtype=np.uint8).reshape(h, w, 3).copy()
+            if self.privileged:
+                depth = np.frombuffer(blobs[cam["depth_blob"]], dtype="<f4").reshape(h, w)
+                obs["depth_" + name[4:]] = np.clip(
+                    np.nan_to_num(depth, nan=1e4, posinf=1e4), 0.0, 1e4).astype(np.float32)
+                obs["segmentation_" + name[4:]] = np.frombuffer(
+                    blobs[cam["segmentation_blob"]], dtype="<i4").reshape(h, w).astype(np.int32)
         for name in CAMERAS:
             obs.setdefault(name, np.zeros((self.height, self.width, 3), np.uint8))
+            if self.privileged:
+                obs.setdefault("depth_" + name[4:], np.zeros((self.height, self.width), np.float32))
+                obs.setdefault("segmentation_" + name[4:],
+                               np.full((self.height, self.width), -1, np.int32))
         obs["speed"] = np.array([msg["speed_mps"]], np.float32)
         obs["imu"] = np.array(msg["imu"], np.float32)
         obs["gnss"] = np.array(msg["gnss"], np.float64)

@@ -6,6 +6,7 @@
 //! action. A closed pipe or `{"op": "close"}` stops the episode after the tick (scored as
 //! interrupted); a line that is not an action brakes and is reported in `failure`.
 
+use std::borrow::Cow;
 use std::io::{BufRead, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -44,6 +45,7 @@ pub struct RemoteAgent<R, W> {
     output: W,
     score: Arc<Mutex<RunningScore>>,
     stop: Arc<AtomicBool>,
+    privileged: bool,
     steps: u64,
     failure: Option<String>,
     reason: String,
@@ -71,10 +73,19 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
             output,
             score,
             stop,
+            privileged: false,
             steps: 0,
             failure: None,
             reason: String::new(),
         }
+    }
+
+    /// Also sends each camera's depth and segmentation (privileged sensors, which the
+    /// environment's user asked for; rco's own agents never see them).
+    #[must_use]
+    pub fn with_privileged_sensors(mut self, on: bool) -> Self {
+        self.privileged = on;
+        self
     }
 
     /// Writes the episode's end: `{"op": "end", "result": …}`.
@@ -82,12 +93,15 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
     /// # Errors
     /// The pipe's error.
     pub fn send_end(&mut self, result: &RunResult) -> std::io::Result<()> {
+        let mut result = serde_json::to_value(result)?;
+        // Results say when the driver saw more than the cameras' painted RGB.
+        result["privileged_sensors"] = json!(self.privileged);
         let msg = json!({"op": "end", "result": result});
         writeln!(self.output, "{msg}")?;
         self.output.flush()
     }
 
-    fn observation<'o>(&self, obs: &'o Observation<'o>) -> (Value, Vec<&'o [u8]>) {
+    fn observation<'o>(&self, obs: &'o Observation<'o>) -> (Value, Vec<Cow<'o, [u8]>>) {
         let ego = &obs.ego;
         let nav = obs.navigation;
         let target = nav.path_ahead_car(ego, TARGET_AHEAD_M, 1)[1];
@@ -111,10 +125,30 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
             Err(_) => (0.0, 0.0, Vec::new()),
         };
         let mut cameras = Vec::with_capacity(obs.views.len());
-        let mut blobs = Vec::with_capacity(obs.views.len());
+        let mut blobs: Vec<Cow<'o, [u8]>> = Vec::with_capacity(obs.views.len());
         for v in obs.views {
-            cameras.push(json!({"camera": v.camera, "width": v.frame.width, "height": v.frame.height, "blob": blobs.len()}));
-            blobs.push(v.frame.rgb.as_slice());
+            let mut cam = json!({"camera": v.camera, "width": v.frame.width, "height": v.frame.height, "blob": blobs.len()});
+            blobs.push(Cow::Borrowed(v.frame.rgb.as_slice()));
+            if self.privileged {
+                // Little-endian f32 metres along the optical axis; i32 object index, −1 sky.
+                cam["depth_blob"] = json!(blobs.len());
+                blobs.push(Cow::Owned(
+                    v.frame
+                        .depth_m
+                        .iter()
+                        .flat_map(|d| d.to_le_bytes())
+                        .collect(),
+                ));
+                cam["segmentation_blob"] = json!(blobs.len());
+                blobs.push(Cow::Owned(
+                    v.frame
+                        .segmentation
+                        .iter()
+                        .flat_map(|d| d.to_le_bytes())
+                        .collect(),
+                ));
+            }
+            cameras.push(cam);
         }
         let msg = json!({
             "op": "obs",

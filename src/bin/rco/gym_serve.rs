@@ -15,6 +15,9 @@ use crate::run::RunArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct GymServeArgs {
+    /// Also send each camera's depth and segmentation (privileged; `rco.Env(privileged=True)`).
+    #[arg(long)]
+    privileged_sensors: bool,
     #[command(flatten)]
     run: RunArgs,
 }
@@ -34,7 +37,8 @@ pub fn gym_serve(args: GymServeArgs) -> anyhow::Result<()> {
         BufWriter::new(std::io::stdout()),
         score,
         stop,
-    );
+    )
+    .with_privileged_sensors(args.privileged_sensors);
     // The agent goes into the episode; the end goes out on a second handle to stdout.
     let result = rco::closed_loop::run_with_agent(&config, Box::new(agent), "gym", |_, _, _| {})
         .with_context(|| format!("running route {}", config.route))?;
@@ -43,7 +47,8 @@ pub fn gym_serve(args: GymServeArgs) -> anyhow::Result<()> {
         BufWriter::new(std::io::stdout()),
         Arc::default(),
         Arc::default(),
-    );
+    )
+    .with_privileged_sensors(args.privileged_sensors);
     // The environment may have gone (closed): then there is no one to tell.
     if let Err(e) = out.send_end(&result) {
         log::info!("gym-serve: the environment is gone ({e})");
