@@ -8,7 +8,6 @@
 pub mod expert;
 pub mod perceived;
 pub mod python;
-pub mod remote;
 
 use serde::{Deserialize, Serialize};
 
@@ -42,6 +41,17 @@ pub enum AgentKind {
     Cautious,
     /// Privileged expert.
     Expert,
+}
+
+impl AgentKind {
+    /// The name (`aggressive`, `cautious`, `expert`), as the command line and results spell it.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Aggressive => "aggressive",
+            Self::Cautious => "cautious",
+            Self::Expert => "expert",
+        }
+    }
 }
 
 /// What the map may tell the base agents and LLM-RCO about the junctions on the route beyond

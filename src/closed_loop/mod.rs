@@ -17,6 +17,7 @@ mod decision_printer;
 mod episode;
 mod rco_setup;
 mod record_sink;
+pub mod remote_agent;
 mod result;
 mod sink;
 mod video_sink;
@@ -136,12 +137,7 @@ impl RunConfig {
         if let Some(p) = &self.python_agent {
             return p.label();
         }
-        match self.agent {
-            AgentKind::Aggressive => "aggressive",
-            AgentKind::Cautious => "cautious",
-            AgentKind::Expert => "expert",
-        }
-        .to_owned()
+        self.agent.key().to_owned()
     }
 
     /// Checks every output path before anything is built: `--out` takes files (it is made if

@@ -342,20 +342,11 @@ pub fn expand(suite: &Suite) -> Result<Vec<Episode>, SuiteError> {
     Ok(episodes)
 }
 
-/// A built-in agent's name.
-pub(crate) fn agent_kind_key(agent: AgentKind) -> &'static str {
-    match agent {
-        AgentKind::Aggressive => "aggressive",
-        AgentKind::Cautious => "cautious",
-        AgentKind::Expert => "expert",
-    }
-}
-
 /// The agent's name in ids and tables: a built-in agent's name, `python-STEM-Class` for a
 /// Python agent (no `/` or `:`, so the id stays a path).
 pub(crate) fn agent_key(agent: &SuiteAgent) -> String {
     match agent {
-        SuiteAgent::Builtin(k) => agent_kind_key(*k).to_owned(),
+        SuiteAgent::Builtin(k) => k.key().to_owned(),
         SuiteAgent::Python { script, class } => {
             let stem = script
                 .file_stem()

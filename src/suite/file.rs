@@ -274,7 +274,7 @@ impl TryFrom<String> for SuiteAgent {
 impl From<SuiteAgent> for String {
     fn from(a: SuiteAgent) -> Self {
         match a {
-            SuiteAgent::Builtin(k) => crate::suite::expand::agent_kind_key(k).to_owned(),
+            SuiteAgent::Builtin(k) => k.key().to_owned(),
             SuiteAgent::Python { script, class } if class.is_empty() => {
                 format!("python:{}", script.display())
             }

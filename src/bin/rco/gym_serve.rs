@@ -8,8 +8,8 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::Context as _;
 
-use rco::agent::remote::{RemoteAgent, RunningScore};
 use rco::closed_loop::SharedSink;
+use rco::closed_loop::remote_agent::{RemoteAgent, RunningScore};
 
 use crate::run::RunArgs;
 

@@ -13,10 +13,10 @@ use std::sync::{Arc, Mutex};
 
 use serde_json::{Value, json};
 
-use super::python::frames::{carla_xy, gnss, imu};
-use super::python::plan::RoadOption;
-use super::{Agent, Observation};
-use crate::closed_loop::{EpisodeSink, InfractionLine, RunResult};
+use super::{EpisodeSink, InfractionLine, RunResult};
+use crate::agent::python::frames::{carla_xy, gnss, imu};
+use crate::agent::python::plan::RoadOption;
+use crate::agent::{Agent, Observation};
 use crate::metrics::{Infraction, ScoringRules, route_completion, score_route};
 use crate::vehicle::Action;
 
