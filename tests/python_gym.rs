@@ -63,6 +63,8 @@ fn the_environment_passes_check_env_and_matches_the_closed_loop() {
     let Some(py) = python_with_gymnasium() else {
         return;
     };
+    let scratch = tempfile::tempdir().unwrap();
+    let rrd = scratch.path().join("gym.rrd").display().to_string();
     let v = python_script(
         &py,
         &format!(
@@ -95,6 +97,12 @@ priv = {{"depth_shape": list(depth.shape), "depth_min": float(depth.min()),
     "seg_sky": bool((seg == -1).any()), "seg_objects": int(len(np.unique(seg[seg >= 0])))}}
 penv.close()
 priv["flag"] = penv.last_result["privileged_sensors"]
+# Recorded as from the command line: rco run's own flags.
+renv = rco.Env(extra_args=["--record", {rrd:?}])
+renv.reset(seed=0)
+for i in range(10):
+    renv.step(np.array([0.5, 0.0, 0.0], np.float32))
+renv.close()
 print(json.dumps({{"return": sum(rewards), "ds": info["driving_score"], "rc": info["route_completion"],
     "digest": res["digest"], "end": res["end_reason"], "agent": res["agent"], "seed": res["seed"],
     "speed": float(obs["speed"][0]), "target": tps[-1], "command": obs["command"],
@@ -124,6 +132,8 @@ print(json.dumps({{"return": sum(rewards), "ds": info["driving_score"], "rc": in
     );
     let mean = v["front_mean"].as_f64().unwrap();
     assert!(mean > 20.0 && mean < 230.0, "{v}");
+    let recorded = std::fs::metadata(&rrd).map_or(0, |m| m.len());
+    assert!(recorded > 10_000, "the recording {rrd} has {recorded} bytes");
     // Privileged sensors only when asked for, and the result says so.
     assert_eq!(v["plain_flag"], false);
     assert!(!v["plain_keys"].to_string().contains("depth"), "{v}");
