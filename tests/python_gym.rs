@@ -133,7 +133,10 @@ print(json.dumps({{"return": sum(rewards), "ds": info["driving_score"], "rc": in
     let mean = v["front_mean"].as_f64().unwrap();
     assert!(mean > 20.0 && mean < 230.0, "{v}");
     let recorded = std::fs::metadata(&rrd).map_or(0, |m| m.len());
-    assert!(recorded > 10_000, "the recording {rrd} has {recorded} bytes");
+    assert!(
+        recorded > 10_000,
+        "the recording {rrd} has {recorded} bytes"
+    );
     // Privileged sensors only when asked for, and the result says so.
     assert_eq!(v["plain_flag"], false);
     assert!(!v["plain_keys"].to_string().contains("depth"), "{v}");
@@ -167,4 +170,72 @@ print(json.dumps({{"return": sum(rewards), "ds": info["driving_score"], "rc": in
     };
     let r = run(&config, |_, _, _| {}).expect("the episode runs");
     assert_eq!(r.digest, v["digest"].as_str().unwrap(), "{r:?}");
+}
+
+#[test]
+fn the_example_agent_sees_the_same_through_gym_as_through_rco_run() {
+    let Some(py) = python_with_gymnasium() else {
+        return;
+    };
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let (gym_log, cli_log) = (dir.path().join("gym.jsonl"), dir.path().join("cli.jsonl"));
+    let conf = |log: &Path| {
+        let p = log.with_extension("json");
+        std::fs::write(&p, format!(r#"{{"log": {:?}}}"#, log.display().to_string())).unwrap();
+        p
+    };
+    let (gym_conf, cli_conf) = (conf(&gym_log), conf(&cli_log));
+    let v = python_script(
+        &py,
+        &format!(
+            r#"
+import importlib.util, json, sys
+sys.path.append({shims:?})  # carla and leaderboard stand-ins for the example
+import rco, rco.leaderboard
+spec = importlib.util.spec_from_file_location("example", {example:?})
+example = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(example)
+agent = example.LaneFollower({conf:?})
+res = rco.leaderboard.drive(agent, rco.Env(), seed=0, max_steps=300)
+agent.destroy()
+print(json.dumps({{"end": res["end_reason"], "progress": res["progress_m"]}}))
+"#,
+            shims = repo.join("python/shims").display().to_string(),
+            example = repo
+                .join("examples/lane_follower_agent.py")
+                .display()
+                .to_string(),
+            conf = gym_conf.display().to_string(),
+        ),
+    );
+    assert_eq!(v["end"], "interrupted");
+    let mut spec = PythonAgentSpec::parse(&format!(
+        "python:{}:LaneFollower",
+        repo.join("examples/lane_follower_agent.py").display()
+    ))
+    .unwrap();
+    spec.python = py;
+    spec.config = Some(cli_conf);
+    let config = RunConfig {
+        python_agent: Some(spec),
+        max_game_s: Some(15.0),
+        ..Default::default()
+    };
+    run(&config, |_, _, _| {}).expect("the episode runs");
+    let lines = |p: &Path| -> Vec<String> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .map(str::to_owned)
+            .collect()
+    };
+    let (gym, cli) = (lines(&gym_log), lines(&cli_log));
+    assert_eq!(gym.len(), 300);
+    assert_eq!(cli.len(), 300);
+    // Every step: the same timestamp, sensors, frame and control, to the last digit.
+    for (i, (g, c)) in gym.iter().zip(&cli).enumerate() {
+        assert_eq!(g, c, "step {i}");
+    }
+    assert!(v["progress"].as_f64().unwrap() > 20.0, "{v}");
 }

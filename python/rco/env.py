@@ -69,11 +69,13 @@ class Env(gym.Env):
         # Bounds a car cannot leave: ±100 m/s, ±1000 m/s² or rad/s, the globe, ±1 km.
         self.observation_space = spaces.Dict({
             **{name: image for name in CAMERAS},
-            "speed": spaces.Box(-100.0, 100.0, (1,), np.float32),
-            "imu": spaces.Box(-1000.0, 1000.0, (7,), np.float32),
+            # float64, as rco computes them: an agent fed through Gym sees what it would see
+            # through `rco run --agent python:` (rco.leaderboard), to the last bit.
+            "speed": spaces.Box(-100.0, 100.0, (1,), np.float64),
+            "imu": spaces.Box(-1000.0, 1000.0, (7,), np.float64),
             "gnss": spaces.Box(np.array([-90.0, -180.0, -1e4]), np.array([90.0, 180.0, 1e4]),
                                dtype=np.float64),
-            "target_point": spaces.Box(-1000.0, 1000.0, (2,), np.float32),
+            "target_point": spaces.Box(-1000.0, 1000.0, (2,), np.float64),
             "command": spaces.Discrete(4, start=1),
             # Privileged, only when asked for: depth along the optical axis (m) and the
             # object index per pixel (−1 sky).
@@ -134,10 +136,10 @@ class Env(gym.Env):
                 obs.setdefault("depth_" + name[4:], np.zeros((self.height, self.width), np.float32))
                 obs.setdefault("segmentation_" + name[4:],
                                np.full((self.height, self.width), -1, np.int32))
-        obs["speed"] = np.array([msg["speed_mps"]], np.float32)
-        obs["imu"] = np.array(msg["imu"], np.float32)
+        obs["speed"] = np.array([msg["speed_mps"]], np.float64)
+        obs["imu"] = np.array(msg["imu"], np.float64)
         obs["gnss"] = np.array(msg["gnss"], np.float64)
-        obs["target_point"] = np.array(msg["target_point"], np.float32)
+        obs["target_point"] = np.array(msg["target_point"], np.float64)
         obs["command"] = int(msg["command"])
         return obs
 
@@ -158,7 +160,10 @@ class Env(gym.Env):
             raise RuntimeError(f"rco gym-serve ended before the first observation: {msg}")
         self._last_obs = self._observation(msg, blobs)
         self._last_ds = float(msg["driving_score"])
-        return self._last_obs, self._info(msg)
+        info = self._info(msg)
+        # The leaderboard's global plan (CARLA's coordinates; rco.leaderboard hands it over).
+        info["global_plan"] = msg.get("global_plan")
+        return self._last_obs, info
 
     def step(self, action):
         if self._proc is None:

@@ -15,7 +15,7 @@ use serde_json::{Value, json};
 
 use super::{EpisodeSink, InfractionLine, RunResult};
 use crate::agent::python::frames::{carla_xy, gnss, imu};
-use crate::agent::python::plan::RoadOption;
+use crate::agent::python::plan::{PlanPoint, RoadOption, plan_json};
 use crate::agent::{Agent, Observation};
 use crate::metrics::{Infraction, ScoringRules, route_completion, score_route};
 use crate::vehicle::Action;
@@ -46,6 +46,7 @@ pub struct RemoteAgent<R, W> {
     score: Arc<Mutex<RunningScore>>,
     stop: Arc<AtomicBool>,
     privileged: bool,
+    plan: Option<serde_json::Value>,
     steps: u64,
     failure: Option<String>,
     reason: String,
@@ -74,6 +75,7 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
             score,
             stop,
             privileged: false,
+            plan: None,
             steps: 0,
             failure: None,
             reason: String::new(),
@@ -85,6 +87,14 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
     #[must_use]
     pub fn with_privileged_sensors(mut self, on: bool) -> Self {
         self.privileged = on;
+        self
+    }
+
+    /// Sends the route's global plan (the leaderboard's, [`plan_json`]) with the first
+    /// observation, as `global_plan`.
+    #[must_use]
+    pub fn with_global_plan(mut self, plan: &[PlanPoint]) -> Self {
+        self.plan = Some(plan_json(plan));
         self
     }
 
@@ -150,7 +160,7 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
             }
             cameras.push(cam);
         }
-        let msg = json!({
+        let mut msg = json!({
             "op": "obs",
             "step": self.steps,
             "time_s": obs.time_s,
@@ -168,6 +178,9 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
             "cameras": cameras,
             "blobs": blobs.iter().map(|b| b.len()).collect::<Vec<_>>(),
         });
+        if let (0, Some(plan)) = (self.steps, &self.plan) {
+            msg["global_plan"] = plan.clone();
+        }
         (msg, blobs)
     }
 

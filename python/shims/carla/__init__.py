@@ -2,7 +2,10 @@
 types a leaderboard agent builds or reads under rco (VehicleControl, Location, Rotation,
 Transform). Anything else of CARLA's API is absent here and fails with AttributeError."""
 
-from carla_types import Location, Rotation, Transform  # noqa: F401
+try:
+    from carla_types import Location, Rotation, Transform  # noqa: F401
+except ImportError:  # beside the rco package (rco.leaderboard) rather than in rco's host
+    from rco.carla_types import Location, Rotation, Transform  # noqa: F401
 
 
 class VehicleControl:

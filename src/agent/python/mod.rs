@@ -34,7 +34,7 @@ const HOST_FILES: &[(&str, &str)] = &[
     ),
     (
         "shims/carla_types.py",
-        include_str!("../../../python/shims/carla_types.py"),
+        include_str!("../../../python/rco/carla_types.py"),
     ),
     (
         "shims/carla/__init__.py",
@@ -315,21 +315,9 @@ impl PythonAgent {
     }
 
     fn send_plan(&mut self) -> Result<(), String> {
-        let gps: Vec<Value> = self
-            .plan
-            .iter()
-            .map(|p| json!([p.lat_lon[0], p.lat_lon[1], 0.0, p.option as i32]))
-            .collect();
-        let world: Vec<Value> = self
-            .plan
-            .iter()
-            .map(|p| json!([p.xy[0], p.xy[1], 0.0, p.yaw_deg, p.option as i32]))
-            .collect();
-        self.call(
-            &json!({"op": "set_global_plan", "gps": gps, "world": world}),
-            &[],
-        )
-        .map(|_| ())
+        let mut msg = plan::plan_json(&self.plan);
+        msg["op"] = json!("set_global_plan");
+        self.call(&msg, &[]).map(|_| ())
     }
 
     fn step(&mut self, obs: &Observation<'_>) -> Result<Action, String> {

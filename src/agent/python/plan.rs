@@ -85,3 +85,17 @@ pub fn global_plan(plan: &RoutePlan) -> Vec<PlanPoint> {
         })
         .collect()
 }
+
+/// The plan as the host and the Gym server send it: `{"gps": [[lat, lon, z, option]…],
+/// "world": [[x, y, z, yaw, option]…]}` (CARLA's coordinates).
+pub fn plan_json(plan: &[PlanPoint]) -> serde_json::Value {
+    let gps: Vec<serde_json::Value> = plan
+        .iter()
+        .map(|p| serde_json::json!([p.lat_lon[0], p.lat_lon[1], 0.0, p.option as i32]))
+        .collect();
+    let world: Vec<serde_json::Value> = plan
+        .iter()
+        .map(|p| serde_json::json!([p.xy[0], p.xy[1], 0.0, p.yaw_deg, p.option as i32]))
+        .collect();
+    serde_json::json!({"gps": gps, "world": world})
+}

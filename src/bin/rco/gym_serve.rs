@@ -28,6 +28,10 @@ pub fn gym_serve(args: GymServeArgs) -> anyhow::Result<()> {
         config.python_agent.is_none(),
         "gym-serve is driven by its environment, not by --agent python:…"
     );
+    // The leaderboard's global plan of the route, for agents written for it (rco.leaderboard).
+    let (route, _) = rco::route::Route::load(&config.route)
+        .with_context(|| format!("loading route {}", config.route))?;
+    let plan = rco::agent::python::plan::global_plan(&route.plan);
     let stop = Arc::new(AtomicBool::new(false));
     let score = Arc::new(Mutex::new(RunningScore::default()));
     config.interrupt = Some(stop.clone());
@@ -38,7 +42,8 @@ pub fn gym_serve(args: GymServeArgs) -> anyhow::Result<()> {
         score,
         stop,
     )
-    .with_privileged_sensors(args.privileged_sensors);
+    .with_privileged_sensors(args.privileged_sensors)
+    .with_global_plan(&plan);
     // The agent goes into the episode; the end goes out on a second handle to stdout.
     let result = rco::closed_loop::run_with_agent(&config, Box::new(agent), "gym", |_, _, _| {})
         .with_context(|| format!("running route {}", config.route))?;
