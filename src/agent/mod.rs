@@ -5,11 +5,14 @@
 //! [`MapPriors::JunctionControl`]) and the car's own sensors. The `expert` is privileged
 //! (PDM-Lite-style): the label source and the sanity reference.
 
+pub mod choice;
 pub mod expert;
 pub mod perceived;
 pub mod python;
 
 use serde::{Deserialize, Serialize};
+
+pub use choice::AgentChoice;
 
 use crate::control::LanePath;
 use crate::perception::{CameraView, Detection};
@@ -244,6 +247,10 @@ pub trait Agent {
     fn last_reason(&self) -> &str {
         ""
     }
+    /// The route's global plan as the leaderboard gives it (navigation, not the map's
+    /// signals), told once before the first tick; agents that plan from [`Navigation`]
+    /// ignore it.
+    fn set_global_plan(&mut self, _plan: &[python::plan::PlanPoint]) {}
     /// Why the agent can no longer drive (a user's agent that raised or died); the episode
     /// then ends as `Failed - Agent crashed`.
     fn failure(&self) -> Option<&str> {

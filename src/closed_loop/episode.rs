@@ -158,11 +158,12 @@ impl Episode {
         }
         sinks.observer.clone_from(&config.observer);
         let perception = Perception::new(config.noise);
-        let agent: Box<dyn Agent> = match (driver, &config.python_agent) {
+        let mut agent: Box<dyn Agent> = match (driver, &config.python_agent) {
             (Some((a, _)), _) => a,
             (None, Some(spec)) => Box::new(start_python_agent(spec, &world, config.render)?),
             (None, None) => agent::build(config.agent, world.sim.sedan()),
         };
+        agent.set_global_plan(&global_plan(&world.route.plan));
         let mut rco = match (config.rco.as_ref(), reasoner) {
             (Some(c), Some(r)) => Some(Rco::new(
                 c.config.clone(),
@@ -503,7 +504,7 @@ fn shown_deficits(views: &[CameraView], rco: Option<&Rco>) -> (Vec<Vec<PixelBox>
 }
 
 /// Starts a user's Python agent on this world's rig and route: the rig read from the model
-/// (each camera's yaw and field of view in the car frame), the route's global plan.
+/// (each camera's yaw and field of view in the car frame).
 fn start_python_agent(
     spec: &PythonAgentSpec,
     world: &TownWorld,
@@ -523,5 +524,5 @@ fn start_python_agent(
             RigCamera::of(i, &car)
         })
         .collect();
-    PythonAgent::start(spec, &rig, global_plan(&world.route.plan)).map_err(RunError::PythonAgent)
+    PythonAgent::start(spec, &rig).map_err(RunError::PythonAgent)
 }

@@ -90,27 +90,6 @@ impl<R: BufRead, W: Write> RemoteAgent<R, W> {
         self
     }
 
-    /// Sends the route's global plan (the leaderboard's, [`plan_json`]) with the first
-    /// observation, as `global_plan`.
-    #[must_use]
-    pub fn with_global_plan(mut self, plan: &[PlanPoint]) -> Self {
-        self.plan = Some(plan_json(plan));
-        self
-    }
-
-    /// Writes the episode's end: `{"op": "end", "result": …}`.
-    ///
-    /// # Errors
-    /// The pipe's error.
-    pub fn send_end(&mut self, result: &RunResult) -> std::io::Result<()> {
-        let mut result = serde_json::to_value(result)?;
-        // Results say when the driver saw more than the cameras' painted RGB.
-        result["privileged_sensors"] = json!(self.privileged);
-        let msg = json!({"op": "end", "result": result});
-        writeln!(self.output, "{msg}")?;
-        self.output.flush()
-    }
-
     fn observation<'o>(&self, obs: &'o Observation<'o>) -> (Value, Vec<Cow<'o, [u8]>>) {
         let ego = &obs.ego;
         let nav = obs.navigation;
@@ -262,7 +241,23 @@ impl<R: BufRead, W: Write> Agent for RemoteAgent<R, W> {
         &self.reason
     }
 
+    fn set_global_plan(&mut self, plan: &[PlanPoint]) {
+        self.plan = Some(plan_json(plan));
+    }
+
     fn failure(&self) -> Option<&str> {
         self.failure.as_deref()
     }
+}
+
+/// Writes the episode's end, `{"op": "end", "result": …}`, the result saying whether the
+/// driver had privileged sensors.
+///
+/// # Errors
+/// The pipe's error.
+pub fn send_end(out: &mut impl Write, result: &RunResult, privileged: bool) -> std::io::Result<()> {
+    let mut result = serde_json::to_value(result)?;
+    result["privileged_sensors"] = json!(privileged);
+    writeln!(out, "{}", json!({"op": "end", "result": result}))?;
+    out.flush()
 }

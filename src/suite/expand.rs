@@ -11,9 +11,11 @@ use sha2::Digest as _;
 
 use std::path::PathBuf;
 
-use super::file::{Clock, Configuration, Module, RunSettings, Suite, SuiteAgent};
+use super::file::{Clock, Configuration, Module, RunSettings, Suite};
 use super::{RCO_VERSION, SuiteError};
+use crate::agent::AgentChoice;
 use crate::agent::AgentKind;
+use crate::agent::python::PythonAgentSpec;
 use crate::closed_loop::{RcoSetup, ReasonerKind, RunConfig};
 use crate::deficit::{DeficitClass, DeficitConfig};
 use crate::perception::PerceptionNoise;
@@ -54,7 +56,7 @@ pub struct Episode {
     /// The route's length (m), for the expected cost; none if the route does not load.
     pub route_length_m: Option<f64>,
     /// The agent.
-    pub agent: SuiteAgent,
+    pub agent: AgentChoice,
     /// A Python agent's file, resolved, with the SHA-256 of its text (in the hash, so that a
     /// changed agent runs again); none for a built-in agent.
     pub agent_script: Option<(PathBuf, String)>,
@@ -97,25 +99,15 @@ impl Episode {
             None => None,
         };
         let (agent, python_agent) = match (&self.agent, &self.agent_script) {
-            (SuiteAgent::Builtin(kind), _) => (*kind, None),
-            (SuiteAgent::Python { class, .. }, Some((script, _))) => {
-                let mut spec = crate::agent::python::PythonAgentSpec::parse(&format!(
-                    "python:{}:{class}",
-                    script.display()
-                ))
-                .ok_or_else(|| SuiteError::Invalid {
-                    origin: self.id.clone(),
-                    field: "agents".into(),
-                    message: "not a python: agent".into(),
-                })?;
-                spec.class.clone_from(class);
-                spec.script.clone_from(script);
+            (AgentChoice::Builtin(kind), _) => (*kind, None),
+            (AgentChoice::Python { class, .. }, Some((script, _))) => {
+                let mut spec = PythonAgentSpec::new(script.clone(), class.clone());
                 if let Some(py) = &s.agent_python {
                     spec.python.clone_from(py);
                 }
                 (AgentKind::Aggressive, Some(spec))
             }
-            (SuiteAgent::Python { .. }, None) => {
+            (AgentChoice::Python { .. }, None) => {
                 return Err(SuiteError::Invalid {
                     origin: self.id.clone(),
                     field: "agents".into(),
@@ -344,10 +336,10 @@ pub fn expand(suite: &Suite) -> Result<Vec<Episode>, SuiteError> {
 
 /// The agent's name in ids and tables: a built-in agent's name, `python-STEM-Class` for a
 /// Python agent (no `/` or `:`, so the id stays a path).
-pub(crate) fn agent_key(agent: &SuiteAgent) -> String {
+pub(crate) fn agent_key(agent: &AgentChoice) -> String {
     match agent {
-        SuiteAgent::Builtin(k) => k.key().to_owned(),
-        SuiteAgent::Python { script, class } => {
+        AgentChoice::Builtin(k) => k.key().to_owned(),
+        AgentChoice::Python { script, class } => {
             let stem = script
                 .file_stem()
                 .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
@@ -374,9 +366,9 @@ pub(crate) fn agent_key(agent: &SuiteAgent) -> String {
 /// A Python agent's file resolved beside the suite file, with its text's hash.
 fn agent_script(
     suite: &Suite,
-    agent: &SuiteAgent,
+    agent: &AgentChoice,
 ) -> Result<Option<(PathBuf, String)>, SuiteError> {
-    let SuiteAgent::Python { script, .. } = agent else {
+    let AgentChoice::Python { script, .. } = agent else {
         return Ok(None);
     };
     let path = suite.resolve(script);

@@ -7,10 +7,11 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use schemars::JsonSchema;
+
+use crate::agent::AgentChoice;
 use serde::{Deserialize, Serialize};
 
 use super::SuiteError;
-use crate::agent::AgentKind;
 use crate::closed_loop::ReasonerKind;
 use crate::deficit::{DeficitClass, DeficitFill, DeficitPattern};
 use crate::metrics::monitor::RouteTimeout;
@@ -45,7 +46,7 @@ pub struct SuiteFile {
     pub route_sets: Vec<RouteSet>,
     /// The agents that drive: `aggressive`, `cautious`, `expert`, or a user's Python agent
     /// `python:FILE[:Class]` (FILE relative to the suite file; see docs/agents.md).
-    pub agents: Vec<SuiteAgent>,
+    pub agents: Vec<AgentChoice>,
     /// The deficit settings crossed with every configuration that has `deficit = true`.
     #[serde(default)]
     pub deficits: Deficits,
@@ -238,63 +239,6 @@ pub struct RunSettings {
     /// `RCO_AGENT_PYTHON`, else `python3`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub agent_python: Option<PathBuf>,
-}
-
-/// An agent of a suite: a built-in one, or a Python agent written for the leaderboard's API.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(try_from = "String", into = "String")]
-pub enum SuiteAgent {
-    /// `aggressive`, `cautious`, `expert`.
-    Builtin(AgentKind),
-    /// `python:FILE[:Class]`.
-    Python {
-        /// The agent's file as the suite names it.
-        script: PathBuf,
-        /// The class (empty: the module's `get_entry_point()`).
-        class: String,
-    },
-}
-
-impl TryFrom<String> for SuiteAgent {
-    type Error = String;
-
-    fn try_from(s: String) -> Result<Self, String> {
-        if let Some(spec) = crate::agent::python::PythonAgentSpec::parse(&s) {
-            return Ok(Self::Python {
-                script: spec.script,
-                class: spec.class,
-            });
-        }
-        <AgentKind as clap::ValueEnum>::from_str(&s, false)
-            .map(Self::Builtin)
-            .map_err(|_| format!("{s:?} is not an agent: aggressive, cautious, expert or python:FILE.py:ClassName"))
-    }
-}
-
-impl From<SuiteAgent> for String {
-    fn from(a: SuiteAgent) -> Self {
-        match a {
-            SuiteAgent::Builtin(k) => k.key().to_owned(),
-            SuiteAgent::Python { script, class } if class.is_empty() => {
-                format!("python:{}", script.display())
-            }
-            SuiteAgent::Python { script, class } => format!("python:{}:{class}", script.display()),
-        }
-    }
-}
-
-impl JsonSchema for SuiteAgent {
-    fn schema_name() -> std::borrow::Cow<'static, str> {
-        "SuiteAgent".into()
-    }
-
-    fn json_schema(_generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
-        schemars::json_schema!({
-            "type": "string",
-            "description": "`aggressive`, `cautious`, `expert`, or `python:FILE[:Class]` (a Python agent written for the CARLA leaderboard's agent API; FILE relative to the suite file)",
-            "pattern": "^(aggressive|cautious|expert|python:.+)$"
-        })
-    }
 }
 
 /// A suite file read and checked, with where it came from.

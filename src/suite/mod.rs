@@ -46,7 +46,7 @@ mod tally;
 pub use expand::{Episode, RcoChoice, expand};
 pub use file::{
     BUILTIN_SUITES, Benchmark, Clock, Configuration, Deficits, Module, RouteSet, RunSettings,
-    Suite, SuiteAgent, SuiteFile, schema,
+    Suite, SuiteFile, schema,
 };
 pub use k8s::{K8sOptions, dns_label, k8s_job};
 pub use leaderboard::results_file;

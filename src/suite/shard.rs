@@ -4,7 +4,7 @@
 
 use super::SuiteError;
 use super::expand::Episode;
-use super::file::SuiteAgent;
+use crate::agent::AgentChoice;
 use crate::agent::AgentKind;
 
 /// `--shard I/N`: this process's part and the number of parts.
@@ -55,11 +55,11 @@ impl Shard {
 pub fn expected_cost(e: &Episode) -> f64 {
     let length_m = e.route_length_m.unwrap_or(1000.0);
     let speed_mps = match e.agent {
-        SuiteAgent::Builtin(AgentKind::Aggressive) => 8.0,
-        SuiteAgent::Builtin(AgentKind::Cautious) => 3.5,
-        SuiteAgent::Builtin(AgentKind::Expert) => 7.0,
+        AgentChoice::Builtin(AgentKind::Aggressive) => 8.0,
+        AgentChoice::Builtin(AgentKind::Cautious) => 3.5,
+        AgentChoice::Builtin(AgentKind::Expert) => 7.0,
         // A user's agent: unknown; as the expert.
-        SuiteAgent::Python { .. } => 7.0,
+        AgentChoice::Python { .. } => 7.0,
     };
     let mut game_s = length_m / speed_mps;
     if let Some(cap) = e.settings.max_game_s {

@@ -81,25 +81,23 @@ pub struct PythonAgentSpec {
 }
 
 impl PythonAgentSpec {
-    /// Parses `python:PATH[:Class]`; none when `arg` does not start with `python:`.
-    pub fn parse(arg: &str) -> Option<Self> {
-        let rest = arg.strip_prefix("python:")?;
-        let (script, class) = match rest.rsplit_once(':') {
-            Some((path, class))
-                if !class.is_empty() && class.chars().all(|c| c.is_alphanumeric() || c == '_') =>
-            {
-                (path, class)
-            }
-            _ => (rest, ""),
-        };
-        Some(Self {
-            script: PathBuf::from(script),
-            class: class.to_owned(),
+    /// The agent in `script`, class `class` (empty: the module's `get_entry_point()`), with
+    /// the default interpreter (`RCO_AGENT_PYTHON`, else `python3`), no config and the
+    /// default timeout.
+    pub fn new(script: PathBuf, class: String) -> Self {
+        Self {
+            script,
+            class,
             config: None,
             python: std::env::var_os("RCO_AGENT_PYTHON")
                 .map_or_else(|| PathBuf::from("python3"), PathBuf::from),
             timeout_s: DEFAULT_TIMEOUT_S,
-        })
+        }
+    }
+
+    /// Parses `python:PATH[:Class]`; none when `arg` does not start with `python:`.
+    pub fn parse(arg: &str) -> Option<Self> {
+        split_python_arg(arg).map(|(script, class)| Self::new(script, class))
     }
 
     /// The label results carry: `python:FILE:Class` (`python:FILE` when the module's
@@ -115,6 +113,21 @@ impl PythonAgentSpec {
             format!("python:{file}:{}", self.class)
         }
     }
+}
+
+/// `python:PATH[:Class]` as (PATH, Class); the class is empty when left out, and a colon
+/// inside the path (`C:/…`) stays in the path. None without the `python:` prefix.
+pub fn split_python_arg(arg: &str) -> Option<(PathBuf, String)> {
+    let rest = arg.strip_prefix("python:")?;
+    let (script, class) = match rest.rsplit_once(':') {
+        Some((path, class))
+            if !class.is_empty() && class.chars().all(|c| c.is_alphanumeric() || c == '_') =>
+        {
+            (path, class)
+        }
+        _ => (rest, ""),
+    };
+    Some((PathBuf::from(script), class.to_owned()))
 }
 
 /// Why the Python agent could not start.
@@ -169,16 +182,12 @@ impl std::fmt::Debug for PythonAgent {
 }
 
 impl PythonAgent {
-    /// Starts the agent: the child, `setup`, `sensors()` resolved against `rig`. The plan is
-    /// handed over before the first `run_step`.
+    /// Starts the agent: the child, `setup`, `sensors()` resolved against `rig`. The plan
+    /// ([`Agent::set_global_plan`]) is handed over before the first `run_step`.
     ///
     /// # Errors
     /// [`PythonAgentError`] when the child does not start or the agent fails its set-up.
-    pub fn start(
-        spec: &PythonAgentSpec,
-        rig: &[RigCamera],
-        plan: Vec<PlanPoint>,
-    ) -> Result<Self, PythonAgentError> {
+    pub fn start(spec: &PythonAgentSpec, rig: &[RigCamera]) -> Result<Self, PythonAgentError> {
         if !spec.script.is_file() {
             return Err(PythonAgentError::NoScript(spec.script.clone()));
         }
@@ -220,7 +229,7 @@ impl PythonAgent {
             replies,
             sensors: Vec::new(),
             notes: Vec::new(),
-            plan,
+            plan: Vec::new(),
             plan_sent: false,
             failure: None,
             reason: String::new(),
@@ -378,6 +387,10 @@ impl Agent for PythonAgent {
 
     fn last_reason(&self) -> &str {
         &self.reason
+    }
+
+    fn set_global_plan(&mut self, plan: &[PlanPoint]) {
+        self.plan = plan.to_vec();
     }
 
     fn failure(&self) -> Option<&str> {

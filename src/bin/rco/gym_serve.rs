@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 use anyhow::Context as _;
 
 use rco::closed_loop::SharedSink;
-use rco::closed_loop::remote_agent::{RemoteAgent, RunningScore};
+use rco::closed_loop::remote_agent::{RemoteAgent, RunningScore, send_end};
 
 use crate::run::RunArgs;
 
@@ -28,10 +28,6 @@ pub fn gym_serve(args: GymServeArgs) -> anyhow::Result<()> {
         config.python_agent.is_none(),
         "gym-serve is driven by its environment, not by --agent python:…"
     );
-    // The leaderboard's global plan of the route, for agents written for it (rco.leaderboard).
-    let (route, _) = rco::route::Route::load(&config.route)
-        .with_context(|| format!("loading route {}", config.route))?;
-    let plan = rco::agent::python::plan::global_plan(&route.plan);
     let stop = Arc::new(AtomicBool::new(false));
     let score = Arc::new(Mutex::new(RunningScore::default()));
     config.interrupt = Some(stop.clone());
@@ -42,20 +38,14 @@ pub fn gym_serve(args: GymServeArgs) -> anyhow::Result<()> {
         score,
         stop,
     )
-    .with_privileged_sensors(args.privileged_sensors)
-    .with_global_plan(&plan);
-    // The agent goes into the episode; the end goes out on a second handle to stdout.
+    .with_privileged_sensors(args.privileged_sensors);
+    // The agent goes into the episode (the episode tells it the route's global plan); the end
+    // goes out on a second handle to stdout.
     let result = rco::closed_loop::run_with_agent(&config, Box::new(agent), "gym", |_, _, _| {})
         .with_context(|| format!("running route {}", config.route))?;
-    let mut out = RemoteAgent::new(
-        std::io::empty(),
-        BufWriter::new(std::io::stdout()),
-        Arc::default(),
-        Arc::default(),
-    )
-    .with_privileged_sensors(args.privileged_sensors);
     // The environment may have gone (closed): then there is no one to tell.
-    if let Err(e) = out.send_end(&result) {
+    let mut out = BufWriter::new(std::io::stdout());
+    if let Err(e) = send_end(&mut out, &result, args.privileged_sensors) {
         log::info!("gym-serve: the environment is gone ({e})");
     }
     Ok(())

@@ -12,28 +12,6 @@ use rco::deficit::{DeficitClass, DeficitConfig, DeficitFill, DeficitPattern};
 use crate::args::{RcoArgs, RenderArgs, trace_from_env};
 use crate::interrupt::Interrupts;
 
-/// `--agent`: a built-in agent or a user's Python agent.
-#[derive(Debug, Clone)]
-pub enum AgentArg {
-    /// `aggressive`, `cautious`, `expert`.
-    Builtin(rco::agent::AgentKind),
-    /// `python:FILE[:Class]`.
-    Python(Box<rco::agent::python::PythonAgentSpec>),
-}
-
-fn parse_agent(s: &str) -> Result<AgentArg, String> {
-    if let Some(spec) = rco::agent::python::PythonAgentSpec::parse(s) {
-        return Ok(AgentArg::Python(Box::new(spec)));
-    }
-    <rco::agent::AgentKind as clap::ValueEnum>::from_str(s, false)
-        .map(AgentArg::Builtin)
-        .map_err(|_| {
-            format!(
-                "{s:?} is not an agent: aggressive, cautious, expert or python:FILE.py:ClassName"
-            )
-        })
-}
-
 /// The paper's two settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Clock {
@@ -49,8 +27,12 @@ pub struct RunArgs {
     /// Agent: `aggressive`, `cautious`, `expert`, or a Python agent written for the CARLA
     /// leaderboard's agent API, `python:PATH/agent.py:ClassName` (the class may be left out
     /// when the module defines `get_entry_point()`).
-    #[arg(long, default_value = "aggressive", value_parser = parse_agent, value_name = "aggressive|cautious|expert|python:FILE:Class")]
-    agent: AgentArg,
+    #[arg(
+        long,
+        default_value = "aggressive",
+        value_name = "aggressive|cautious|expert|python:FILE:Class"
+    )]
+    agent: rco::agent::AgentChoice,
     /// The file handed to a Python agent's `setup(path_to_conf_file)`.
     #[arg(long, value_name = "FILE")]
     agent_config: Option<PathBuf>,
@@ -172,14 +154,15 @@ impl RunArgs {
             self.miss_probability
         );
         let (agent, python_agent) = match self.agent {
-            AgentArg::Builtin(kind) => {
+            rco::agent::AgentChoice::Builtin(kind) => {
                 anyhow::ensure!(
                     self.agent_config.is_none() && self.agent_python.is_none(),
                     "--agent-config and --agent-python are for a Python agent (--agent python:FILE:Class)"
                 );
                 (kind, None)
             }
-            AgentArg::Python(mut spec) => {
+            rco::agent::AgentChoice::Python { script, class } => {
+                let mut spec = rco::agent::python::PythonAgentSpec::new(script, class);
                 spec.config = self.agent_config;
                 if let Some(p) = self.agent_python {
                     spec.python = p;
@@ -189,7 +172,7 @@ impl RunArgs {
                     "--agent-timeout-s must be a positive number of seconds"
                 );
                 spec.timeout_s = self.agent_timeout_s;
-                (rco::agent::AgentKind::Aggressive, Some(*spec))
+                (rco::agent::AgentKind::Aggressive, Some(spec))
             }
         };
         Ok(RunConfig {
