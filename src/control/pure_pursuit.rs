@@ -101,7 +101,9 @@ impl PathFollower {
                 wheelbase_m: params.wheelbase_m(),
                 cg_to_rear_m: params.cg_to_rear_m,
                 max_steer_rad: params.max_steer_rad,
-                lookahead_min_m: 4.0,
+                // 3 m, not 4: a longer look-ahead at turning speed cut the inside of a tight
+                // junction turn by 0.7 m and swung 1.25 m wide out of it (downtown_02, hard rain).
+                lookahead_min_m: 3.0,
                 lookahead_per_mps_s: 0.6,
             },
             speed: SpeedController::new(0.35, 0.08, 0.25),

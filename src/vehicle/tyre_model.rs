@@ -3,7 +3,9 @@
 //! These are the controls of the four site actuators of `models/sedan.xml`.
 //!
 //! Bounds, all physical: wheel power and tractive-force limits; brake force capped by the
-//! tyre–road friction circle μ·F_z of each axle (static loads, no load transfer); a road-wheel
+//! tyre–road friction circle μ·F_z of each axle (static loads, no load transfer); ABS and
+//! traction control, which hold a saturated drive or brake force to what the circle leaves
+//! after the cornering force, so a braking or accelerating wheel keeps steering; a road-wheel
 //! angle limit and a steering rate limit. Slip angles use the wheel-frame velocity with a
 //! low-speed floor, so a standing car with its wheels turned feels no force, and braking to
 //! a stop never reverses the car (the brake force is capped by what stops the axle's share of
@@ -116,36 +118,32 @@ impl TyreModel {
         let resist_drag = 0.5 * AIR_DENSITY_KG_M3 * p.drag_area_m2 * vx_mps * vx_mps.abs();
         let front_share = self.front_load_n / (self.front_load_n + self.rear_load_n);
 
+        // Lateral wheel forces asked for: linear in slip angle.
+        let alpha_front = (-w_front).atan2(u_front.abs().max(SLIP_SPEED_FLOOR_MPS));
+        let alpha_rear = (-w_rear).atan2(u_rear.abs().max(SLIP_SPEED_FLOOR_MPS));
+        let fy_front_asked = p.cornering_stiffness_front_n_per_rad * alpha_front;
+        let fy_rear_asked = p.cornering_stiffness_rear_n_per_rad * alpha_rear;
+
         let fx_front = stopping_force(
             drive - (resist_rolling + resist_drag) * front_share,
             brake_total * p.brake_front_share,
             u_front,
             mass_front,
             dt_secs,
-        )
-        .clamp(-limit_front, limit_front);
+        );
+        let fx_front = wheel_slip_control(fx_front, fy_front_asked, limit_front);
         let fx_rear = stopping_force(
             -(resist_rolling + resist_drag) * (1.0 - front_share),
             brake_total * (1.0 - p.brake_front_share),
             u_rear,
             mass_rear,
             dt_secs,
-        )
-        .clamp(-limit_rear, limit_rear);
+        );
+        let fx_rear = wheel_slip_control(fx_rear, fy_rear_asked, limit_rear);
 
-        // Lateral wheel forces: linear in slip angle, within what the friction circle leaves.
-        let alpha_front = (-w_front).atan2(u_front.abs().max(SLIP_SPEED_FLOOR_MPS));
-        let alpha_rear = (-w_rear).atan2(u_rear.abs().max(SLIP_SPEED_FLOOR_MPS));
-        let fy_front = lateral_force(
-            p.cornering_stiffness_front_n_per_rad * alpha_front,
-            limit_front,
-            fx_front,
-        );
-        let fy_rear = lateral_force(
-            p.cornering_stiffness_rear_n_per_rad * alpha_rear,
-            limit_rear,
-            fx_rear,
-        );
+        // Lateral wheel forces within what the friction circle leaves.
+        let fy_front = lateral_force(fy_front_asked, limit_front, fx_front);
+        let fy_rear = lateral_force(fy_rear_asked, limit_rear, fx_rear);
 
         // Front wheel frame → car frame.
         AxleForces {
@@ -166,6 +164,23 @@ fn stopping_force(push_n: f64, brake_n: f64, u_mps: f64, mass_kg: f64, dt_secs: 
     // The force that would bring the axle's mass to rest this step, given the push.
     let to_rest = -u_mps * mass_kg / dt_secs - push_n;
     push_n + to_rest.clamp(-brake_n, brake_n)
+}
+
+/// The least share of the friction limit that ABS and traction control leave to braking or
+/// driving, however hard the wheel corners: a car turning at the limit can still stop.
+const SLIP_CONTROL_MIN_SHARE: f64 = 0.7;
+
+/// ABS and traction control: a longitudinal wheel force `fx_n` beyond what the friction
+/// circle of `limit_n` leaves after the cornering force the slip angle asks for
+/// (`fy_asked_n`) is held back to it (never below `SLIP_CONTROL_MIN_SHARE` of the limit), so
+/// a braking or accelerating wheel keeps steering instead of locking or spinning; a force
+/// within the circle is passed unchanged.
+fn wheel_slip_control(fx_n: f64, fy_asked_n: f64, limit_n: f64) -> f64 {
+    let fy = fy_asked_n.abs().min(limit_n);
+    let left = (limit_n * limit_n - fy * fy)
+        .sqrt()
+        .max(SLIP_CONTROL_MIN_SHARE * limit_n);
+    fx_n.clamp(-left, left)
 }
 
 /// Saturates a lateral force to the friction circle left after the longitudinal force.
@@ -226,6 +241,50 @@ mod tests {
         let f = tyres.step(Action::FULL_BRAKE, 0.001, 0.0, 0.0, 0.9, 0.005);
         let total = f.front_long_n + f.rear_long_n;
         assert!(total < 0.0 && total * 0.005 / 1500.0 > -0.0011, "{total}");
+    }
+
+    /// The front axle's friction limit for `params()` on a road of friction `mu` (N).
+    fn front_limit_n(mu: f64) -> f64 {
+        mu * 1500.0 * GRAVITY_MPS2 * 1.62 / 2.7
+    }
+
+    #[test]
+    fn abs_keeps_a_braking_wheel_steering() {
+        // 15 m/s, yawing at 0.3 rad/s with the wheels straight: the front slip angle asks for
+        // about 2 kN of cornering force. Full brake on a hard-rain road (μ 0.5) asks for more
+        // than the friction circle holds; without ABS the locked wheel would give no cornering
+        // force at all.
+        let mu = 0.5;
+        let limit = front_limit_n(mu);
+        let asked = 95000.0 * (-(1.08 * 0.3_f64) / 15.0).atan();
+        let mut tyres = TyreModel::new(params());
+        let f = tyres.step(Action::FULL_BRAKE, 15.0, 0.0, 0.3, mu, 0.005);
+        assert!((f.front_lat_n - asked).abs() < 1.0, "{f:?}, asked {asked}");
+        assert!(f.front_long_n < -0.7 * limit, "{f:?}");
+        assert!(f.front_long_n.hypot(f.front_lat_n) <= limit + 1e-6, "{f:?}");
+        // Braking straight, the whole circle still goes to braking.
+        let f = tyres.step(Action::FULL_BRAKE, 15.0, 0.0, 0.0, mu, 0.005);
+        assert!((f.front_long_n + limit).abs() < 1e-6, "{f:?}");
+    }
+
+    #[test]
+    fn traction_control_keeps_an_accelerating_wheel_steering() {
+        // Full throttle at 3 m/s asks for 4.7 kN of drive on a front axle that holds 4.4 kN
+        // in hard rain, while the slip angle asks for cornering force.
+        let mu = 0.5;
+        let limit = front_limit_n(mu);
+        let asked = 95000.0 * (-(1.08 * 0.3_f64) / 3.0).atan();
+        let mut tyres = TyreModel::new(params());
+        let f = tyres.step(Action::new(1.0, 0.0, 0.0), 3.0, 0.0, 0.3, mu, 0.005);
+        let fy_expected = asked.clamp(-limit, limit);
+        let fx_left = (limit * limit - fy_expected * fy_expected)
+            .sqrt()
+            .max(0.7 * limit);
+        assert!((f.front_long_n - fx_left).abs() < 1.0, "{f:?}");
+        assert!(f.front_lat_n < -0.5 * limit, "{f:?}");
+        // A wheel cornering at the limit still brakes with 70 % of it.
+        let f = tyres.step(Action::FULL_BRAKE, 3.0, 0.0, 0.3, mu, 0.005);
+        assert!((f.front_long_n + 0.7 * limit).abs() < 1.0, "{f:?}");
     }
 
     #[test]
