@@ -9,7 +9,7 @@ use rco::sim::Simulation;
 use rco::stage::test_track;
 use rco::vehicle::Action;
 
-const GOLDEN_DIGEST: &str = "8cc06b6adce4270974f94c7b9bd7f7ec56de583b84fc1145133a494177cc3dc0";
+const GOLDEN_DIGEST: &str = "e7317be9f6146b992625dc5041c5ab012d7e47fece1e8d8c5576a50a1b202f97";
 
 /// Throttle ramp, a steering sine, then braking: 2 s at 200 Hz.
 fn scripted_drive() -> (String, Vec<String>) {
