@@ -24,7 +24,8 @@
     <!-- Powertrain: wheel power and the largest tractive force (engine torque / tyre). -->
     <numeric name="sedan_drive_power_w" data="88000"/>
     <numeric name="sedan_drive_force_max_n" data="5400"/>
-    <!-- Brakes: hydraulic capacity (above the friction limit, so brake=1 saturates the tyres, ABS-like). -->
+    <!-- Brakes: hydraulic capacity (above the friction limit, so brake=1 saturates the tyres; the
+         tyre model's ABS holds a saturated wheel where it keeps steering). -->
     <numeric name="sedan_brake_force_max_n" data="18000"/>
     <numeric name="sedan_brake_front_share" data="0.6"/>
     <!-- Steering: road-wheel angle at full lock and the steering rate limit. -->

@@ -22,7 +22,7 @@ use rco::traffic::{Density, Motion, Traffic};
 use rco::vehicle::Action;
 
 const GOLDEN_TRAFFIC_DIGEST: &str =
-    "a1d9997b6f0bdecdaee5db7de9d89d2c458a121bde93581c1165ab1bc2419750";
+    "a5d118f1badb35958adff2b456e4a05056672ca5055b531a55fab7afb205d820";
 
 /// Per class (or per object name): pixels and mean image column.
 type Seen<K> = Vec<(K, u64, f64)>;
