@@ -10,7 +10,9 @@
 //!   320×240 cameras resolve from about 30 m;
 //! - `cautious`: at most 5 m/s, InterFuser's safety controller (full brake when the free distance
 //!   is below max(3 m, v·1 s)), and it holds at a signal it believes red: approaching a signal
-//!   without reading its colour, it assumes red; a hold is force-released after 40 s.
+//!   without reading its colour, it assumes red; a hold is force-released after 40 s. And
+//!   InterFuser's stuck rule: 60 s of standstill (below 0.2 m/s; moving pays the count back ten
+//!   times as fast) → 0.6 s forced forward at throttle 0.8, over the safety brake.
 //!
 //! What they know of a signal depends on the map priors (`--map-priors`): with
 //! `junction_control` the map says which junctions are signalised (the agents slow near them and
@@ -48,6 +50,12 @@ const PEDESTRIAN_IN_LANE_M: f64 = 2.15;
 /// The speed at which a person beside the lane is passed (m/s).
 const PASSING_PEDESTRIAN_MPS: f64 = 3.0;
 
+/// InterFuser's stuck rule: standstill time (s) after which the car is forced forward, for how
+/// long (s) and with what throttle (its controller's 1200 and 12 steps at 20 Hz, throttle 0.8).
+const FORCED_FORWARD_AFTER_S: f64 = 60.0;
+const FORCED_FORWARD_FOR_S: f64 = 0.6;
+const FORCED_FORWARD_THROTTLE: f64 = 0.8;
+
 /// How much of the throttle a full steering lock takes away.
 const THROTTLE_PER_STEER: f64 = 0.7;
 
@@ -58,6 +66,10 @@ pub struct PerceivedAgent {
     follower: PathFollower,
     slow_since_s: Option<f64>,
     creep_until_s: f64,
+    /// InterFuser's standstill count (s): grows while standing, falls ten times as fast
+    /// while moving.
+    standing_s: f64,
+    forced_until_s: f64,
     hold_since_s: Option<f64>,
     stop_required_at_s: Option<f64>,
     stopped_at_line_since_s: Option<f64>,
@@ -80,6 +92,8 @@ impl PerceivedAgent {
             follower: PathFollower::for_sedan(sedan),
             slow_since_s: None,
             creep_until_s: f64::NEG_INFINITY,
+            standing_s: 0.0,
+            forced_until_s: f64::NEG_INFINITY,
             hold_since_s: None,
             stop_required_at_s: None,
             stopped_at_line_since_s: None,
@@ -383,6 +397,29 @@ impl PerceivedAgent {
         action
     }
 
+    /// InterFuser's stuck rule (the cautious agent): after 60 s of standstill, 0.6 s at
+    /// throttle 0.8 with the brake released, whatever the safety controller says.
+    fn forced_forward(&mut self, obs: &Observation<'_>, action: &mut Action, why: &mut String) {
+        if self.style != Style::Cautious {
+            return;
+        }
+        let t = obs.time_s;
+        if obs.ego.speed_mps.abs() < 0.2 {
+            self.standing_s += obs.dt_s;
+        } else {
+            self.standing_s = (self.standing_s - 10.0 * obs.dt_s).max(0.0);
+        }
+        if self.standing_s > FORCED_FORWARD_AFTER_S {
+            self.forced_until_s = t + FORCED_FORWARD_FOR_S;
+            self.standing_s = 0.0;
+        }
+        if t < self.forced_until_s {
+            action.throttle = FORCED_FORWARD_THROTTLE;
+            action.brake = 0.0;
+            *why = "forced forward (stuck rule)".into();
+        }
+    }
+
     /// TransFuser's stuck rule: below 0.1 m/s for 55 s, creep for 1.5 s.
     fn stuck_rule(&mut self, obs: &Observation<'_>, creeping: bool) {
         if self.style != Style::Aggressive {
@@ -433,7 +470,8 @@ impl Agent for PerceivedAgent {
         self.obstacles(obs, decel, margin, creeping, &mut plan);
         self.signal(obs, decel, &mut plan);
         self.stop_sign(obs, decel, &mut plan);
-        let action = self.actuate(obs, margin, creeping, &mut plan);
+        let mut action = self.actuate(obs, margin, creeping, &mut plan);
+        self.forced_forward(obs, &mut action, &mut plan.why);
         self.stuck_rule(obs, creeping);
         self.reason = plan.why;
         action
@@ -511,6 +549,49 @@ mod tests {
         let mut agent = PerceivedAgent::new(style, &sedan());
         let action = agent.act(&obs);
         (action, agent.last_reason().to_owned())
+    }
+
+    #[test]
+    fn the_cautious_agent_is_forced_forward_after_a_minute_standing() {
+        // Standing before a car 1.5 m ahead: the safety brake holds, until 60 s have passed.
+        let nav = Navigation {
+            path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
+            progress_m: 10.0,
+            speed_limit_mps: 13.9,
+            junctions: vec![],
+        };
+        let mut car = pedestrian(FRONT_BUMPER_M + 2.3 + 1.5, 0.0);
+        car.class = ObjectClass::Vehicle;
+        let detections = [car];
+        let mut agent = PerceivedAgent::new(Style::Cautious, &sedan());
+        let mut aggressive = PerceivedAgent::new(Style::Aggressive, &sedan());
+        let mut forced_at = None;
+        for i in 0..1300u32 {
+            let obs = Observation {
+                time_s: f64::from(i) * 0.05,
+                dt_s: 0.05,
+                ego: EgoState::default(),
+                detections: &detections,
+                views: &[],
+                stop_line_m: None,
+                navigation: &nav,
+                privileged: None,
+            };
+            let a = agent.act(&obs);
+            if a.throttle > 0.0 && forced_at.is_none() {
+                forced_at = Some(obs.time_s);
+                assert!(
+                    (a.throttle - 0.8).abs() < 1e-12 && a.brake == 0.0,
+                    "{a:?} {}",
+                    agent.last_reason()
+                );
+            }
+            // TransFuser's rule creeps only with nothing inside its 3 m box: it stays.
+            let b = aggressive.act(&obs);
+            assert!(b.throttle == 0.0, "{b:?} {}", aggressive.last_reason());
+        }
+        let at = forced_at.expect("forced forward");
+        assert!((60.0..60.2).contains(&at), "forced at {at} s");
     }
 
     #[test]
