@@ -1,0 +1,132 @@
+//! The base agents' decisions on hand-made observations: people in and beside the lane,
+//! InterFuser's stuck rule.
+
+use super::*;
+use crate::agent::Navigation;
+use crate::control::LanePath;
+use crate::deficit::PixelBox;
+use crate::perception::Detection;
+use crate::vehicle::EgoState;
+
+fn sedan() -> SedanParams {
+    SedanParams {
+        mass_kg: 1500.0,
+        yaw_inertia_kg_m2: 2500.0,
+        cg_to_front_m: 1.3,
+        cg_to_rear_m: 1.6,
+        drive_power_w: 100_000.0,
+        drive_force_max_n: 6000.0,
+        brake_force_max_n: 13_000.0,
+        brake_front_share: 0.6,
+        max_steer_rad: 0.6,
+        steer_rate_rad_per_s: 1.0,
+        cornering_stiffness_front_n_per_rad: 80_000.0,
+        cornering_stiffness_rear_n_per_rad: 80_000.0,
+        drag_area_m2: 0.7,
+        rolling_coefficient: 0.015,
+    }
+}
+
+fn pedestrian(x: f64, y: f64) -> Detection {
+    Detection {
+        camera: 1,
+        class: ObjectClass::Pedestrian,
+        bbox: PixelBox {
+            x0: 150,
+            y0: 100,
+            x1: 160,
+            y1: 140,
+        },
+        pixels: 300,
+        car_xy_m: [x, y],
+        distance_m: x.hypot(y),
+        bearing_rad: y.atan2(x),
+        light: None,
+        lamp_pixels: 0,
+    }
+}
+
+/// One tick of a `style` agent at 5 m/s on a straight road, seeing `detections`.
+fn act(style: Style, detections: &[Detection]) -> (Action, String) {
+    let nav = Navigation {
+        path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
+        progress_m: 10.0,
+        speed_limit_mps: 13.9,
+        junctions: vec![],
+    };
+    let obs = Observation {
+        time_s: 1.0,
+        dt_s: 0.05,
+        ego: EgoState {
+            speed_mps: 5.0,
+            ..Default::default()
+        },
+        detections,
+        views: &[],
+        stop_line_m: None,
+        navigation: &nav,
+        privileged: None,
+    };
+    let mut agent = PerceivedAgent::new(style, &sedan());
+    let action = agent.act(&obs);
+    (action, agent.last_reason().to_owned())
+}
+
+#[test]
+fn the_cautious_agent_is_forced_forward_after_a_minute_standing() {
+    // Standing before a car 1.5 m ahead: the safety brake holds, until 60 s have passed.
+    let nav = Navigation {
+        path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
+        progress_m: 10.0,
+        speed_limit_mps: 13.9,
+        junctions: vec![],
+    };
+    let mut car = pedestrian(FRONT_BUMPER_M + 2.3 + 1.5, 0.0);
+    car.class = ObjectClass::Vehicle;
+    let detections = [car];
+    let mut agent = PerceivedAgent::new(Style::Cautious, &sedan());
+    let mut aggressive = PerceivedAgent::new(Style::Aggressive, &sedan());
+    let mut forced_at = None;
+    for i in 0..1300u32 {
+        let obs = Observation {
+            time_s: f64::from(i) * 0.05,
+            dt_s: 0.05,
+            ego: EgoState::default(),
+            detections: &detections,
+            views: &[],
+            stop_line_m: None,
+            navigation: &nav,
+            privileged: None,
+        };
+        let a = agent.act(&obs);
+        if a.throttle > 0.0 && forced_at.is_none() {
+            forced_at = Some(obs.time_s);
+            assert!(
+                (a.throttle - 0.8).abs() < 1e-12 && a.brake == 0.0,
+                "{a:?} {}",
+                agent.last_reason()
+            );
+        }
+        // TransFuser's rule creeps only with nothing inside its 3 m box: it stays.
+        let b = aggressive.act(&obs);
+        assert!(b.throttle == 0.0, "{b:?} {}", aggressive.last_reason());
+    }
+    let at = forced_at.expect("forced forward");
+    assert!((60.0..60.2).contains(&at), "forced at {at} s");
+}
+
+#[test]
+fn a_person_in_the_lane_is_stopped_for_and_one_on_the_kerb_is_passed_slowly() {
+    for style in [Style::Aggressive, Style::Cautious] {
+        // In the lane, 6 m ahead of the car's centre: hard braking.
+        let (a, why) = act(style, &[pedestrian(6.0, -1.0)]);
+        assert!(
+            a.brake > 0.99 && a.throttle == 0.0,
+            "{style:?}: {a:?} ({why})"
+        );
+        // On the kerb beside the lane, as close: slowed for (to 3 m/s), not stopped for.
+        let (a, why) = act(style, &[pedestrian(6.0, -2.8)]);
+        assert!(why.contains("passing a pedestrian"), "{style:?}: {why}");
+        assert!(a.brake <= 0.5, "{style:?}: {a:?} ({why})");
+    }
+}
