@@ -10,9 +10,9 @@
 //!   320×240 cameras resolve from about 30 m;
 //! - `cautious`: at most 5 m/s, InterFuser's safety controller (full brake when the free distance
 //!   is below max(3 m, v·1 s)), and it holds at a signal it believes red: approaching a signal
-//!   without reading its colour, it assumes red; a hold is force-released after 40 s. And
-//!   InterFuser's stuck rule: 60 s of standstill (below 0.2 m/s; moving pays the count back ten
-//!   times as fast) → 0.6 s forced forward at throttle 0.8, over the safety brake.
+//!   without reading its colour, it assumes red; a hold is force-released after 40 s.
+//!   InterFuser's own stuck rule (forced forward after 60 s standing) is left out: in a mutual
+//!   wait with an NPC it drives into the car it waits for (docs/closed-loop.md).
 //!
 //! What they know of a signal depends on the map priors (`--map-priors`): with
 //! `junction_control` the map says which junctions are signalised (the agents slow near them and
@@ -50,12 +50,6 @@ const PEDESTRIAN_IN_LANE_M: f64 = 2.15;
 /// The speed at which a person beside the lane is passed (m/s).
 const PASSING_PEDESTRIAN_MPS: f64 = 3.0;
 
-/// InterFuser's stuck rule: standstill time (s) after which the car is forced forward, for how
-/// long (s) and with what throttle (its controller's 1200 and 12 steps at 20 Hz, throttle 0.8).
-const FORCED_FORWARD_AFTER_S: f64 = 60.0;
-const FORCED_FORWARD_FOR_S: f64 = 0.6;
-const FORCED_FORWARD_THROTTLE: f64 = 0.8;
-
 /// How much of the throttle a full steering lock takes away.
 const THROTTLE_PER_STEER: f64 = 0.7;
 
@@ -66,10 +60,6 @@ pub struct PerceivedAgent {
     follower: PathFollower,
     slow_since_s: Option<f64>,
     creep_until_s: f64,
-    /// InterFuser's standstill count (s): grows while standing, falls ten times as fast
-    /// while moving.
-    standing_s: f64,
-    forced_until_s: f64,
     hold_since_s: Option<f64>,
     stop_required_at_s: Option<f64>,
     stopped_at_line_since_s: Option<f64>,
@@ -92,8 +82,6 @@ impl PerceivedAgent {
             follower: PathFollower::for_sedan(sedan),
             slow_since_s: None,
             creep_until_s: f64::NEG_INFINITY,
-            standing_s: 0.0,
-            forced_until_s: f64::NEG_INFINITY,
             hold_since_s: None,
             stop_required_at_s: None,
             stopped_at_line_since_s: None,
@@ -397,29 +385,6 @@ impl PerceivedAgent {
         action
     }
 
-    /// InterFuser's stuck rule (the cautious agent): after 60 s of standstill, 0.6 s at
-    /// throttle 0.8 with the brake released, whatever the safety controller says.
-    fn forced_forward(&mut self, obs: &Observation<'_>, action: &mut Action, why: &mut String) {
-        if self.style != Style::Cautious {
-            return;
-        }
-        let t = obs.time_s;
-        if obs.ego.speed_mps.abs() < 0.2 {
-            self.standing_s += obs.dt_s;
-        } else {
-            self.standing_s = (self.standing_s - 10.0 * obs.dt_s).max(0.0);
-        }
-        if self.standing_s > FORCED_FORWARD_AFTER_S {
-            self.forced_until_s = t + FORCED_FORWARD_FOR_S;
-            self.standing_s = 0.0;
-        }
-        if t < self.forced_until_s {
-            action.throttle = FORCED_FORWARD_THROTTLE;
-            action.brake = 0.0;
-            *why = "forced forward (stuck rule)".into();
-        }
-    }
-
     /// TransFuser's stuck rule: below 0.1 m/s for 55 s, creep for 1.5 s.
     fn stuck_rule(&mut self, obs: &Observation<'_>, creeping: bool) {
         if self.style != Style::Aggressive {
@@ -470,8 +435,7 @@ impl Agent for PerceivedAgent {
         self.obstacles(obs, decel, margin, creeping, &mut plan);
         self.signal(obs, decel, &mut plan);
         self.stop_sign(obs, decel, &mut plan);
-        let mut action = self.actuate(obs, margin, creeping, &mut plan);
-        self.forced_forward(obs, &mut action, &mut plan.why);
+        let action = self.actuate(obs, margin, creeping, &mut plan);
         self.stuck_rule(obs, creeping);
         self.reason = plan.why;
         action

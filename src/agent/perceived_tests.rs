@@ -1,5 +1,4 @@
-//! The base agents' decisions on hand-made observations: people in and beside the lane,
-//! InterFuser's stuck rule.
+//! The base agents' decisions on hand-made observations: people in and beside the lane.
 
 use super::*;
 use crate::agent::Navigation;
@@ -70,49 +69,6 @@ fn act(style: Style, detections: &[Detection]) -> (Action, String) {
     let mut agent = PerceivedAgent::new(style, &sedan());
     let action = agent.act(&obs);
     (action, agent.last_reason().to_owned())
-}
-
-#[test]
-fn the_cautious_agent_is_forced_forward_after_a_minute_standing() {
-    // Standing before a car 1.5 m ahead: the safety brake holds, until 60 s have passed.
-    let nav = Navigation {
-        path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
-        progress_m: 10.0,
-        speed_limit_mps: 13.9,
-        junctions: vec![],
-    };
-    let mut car = pedestrian(FRONT_BUMPER_M + 2.3 + 1.5, 0.0);
-    car.class = ObjectClass::Vehicle;
-    let detections = [car];
-    let mut agent = PerceivedAgent::new(Style::Cautious, &sedan());
-    let mut aggressive = PerceivedAgent::new(Style::Aggressive, &sedan());
-    let mut forced_at = None;
-    for i in 0..1300u32 {
-        let obs = Observation {
-            time_s: f64::from(i) * 0.05,
-            dt_s: 0.05,
-            ego: EgoState::default(),
-            detections: &detections,
-            views: &[],
-            stop_line_m: None,
-            navigation: &nav,
-            privileged: None,
-        };
-        let a = agent.act(&obs);
-        if a.throttle > 0.0 && forced_at.is_none() {
-            forced_at = Some(obs.time_s);
-            assert!(
-                (a.throttle - 0.8).abs() < 1e-12 && a.brake == 0.0,
-                "{a:?} {}",
-                agent.last_reason()
-            );
-        }
-        // TransFuser's rule creeps only with nothing inside its 3 m box: it stays.
-        let b = aggressive.act(&obs);
-        assert!(b.throttle == 0.0, "{b:?} {}", aggressive.last_reason());
-    }
-    let at = forced_at.expect("forced forward");
-    assert!((60.0..60.2).contains(&at), "forced at {at} s");
 }
 
 #[test]
