@@ -28,13 +28,10 @@ impl EpisodeSink for LateralWatch {
             return;
         }
         let nav = obs.navigation;
-        if let Some(p) = nav.path.project_between(
-            [obs.ego.x_m, obs.ego.y_m],
-            nav.progress_m - 5.0,
-            nav.progress_m + 5.0,
-        ) && p.lateral_m.abs() > self.max_m
+        if let Some(lateral) = nav.lateral_offset_m(&obs.ego)
+            && lateral.abs() > self.max_m
         {
-            self.max_m = p.lateral_m.abs();
+            self.max_m = lateral.abs();
             self.at_s = nav.progress_m;
         }
     }

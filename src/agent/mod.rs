@@ -179,6 +179,18 @@ impl Navigation {
             .collect()
     }
 
+    /// The car's lateral offset from the route's centre line (m, left positive), projected
+    /// near its progress (so a route passing the same place twice is not confused).
+    pub fn lateral_offset_m(&self, ego: &EgoState) -> Option<f64> {
+        self.path
+            .project_between(
+                [ego.x_m, ego.y_m],
+                self.progress_m - 5.0,
+                self.progress_m + 5.0,
+            )
+            .map(|p| p.lateral_m)
+    }
+
     /// The speed allowed by the route's curvature, looking `ahead_m` forward: lateral
     /// acceleration at most `lateral_mps2`, braking into a curve at `decel_mps2`.
     pub fn curve_speed_limit(&self, ahead_m: f64, lateral_mps2: f64, decel_mps2: f64) -> f64 {

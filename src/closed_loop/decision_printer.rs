@@ -14,13 +14,8 @@ impl EpisodeSink for DecisionPrinter {
         let obs = e.observation;
         let lateral = obs
             .navigation
-            .path
-            .project_between(
-                [obs.ego.x_m, obs.ego.y_m],
-                obs.navigation.progress_m - 5.0,
-                obs.navigation.progress_m + 5.0,
-            )
-            .map_or(f64::NAN, |p| p.lateral_m);
+            .lateral_offset_m(&obs.ego)
+            .unwrap_or(f64::NAN);
         eprintln!(
             "t={:6.2} s={:7.1} v={:5.2} thr={:.2} brk={:.2} str={:+.2} lat={:+.2} {}",
             obs.time_s,
