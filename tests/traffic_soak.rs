@@ -11,13 +11,14 @@ fn five_minute_high_density_soak_has_no_collisions() {
     for town in ["downtown", "suburb", "arterial"] {
         let r = run(town, Density::High, 7, 300.0).expect("soak runs");
         eprintln!(
-            "{town}: {:?} actors, {} vehicle and {} pedestrian collisions, {} crossings, mean speed {:.2} m/s, traffic share {:.2}",
+            "{town}: {:?} actors, {} vehicle and {} pedestrian collisions, {} crossings, mean speed {:.2} m/s, traffic share {:.2}, {} stuck drivers removed",
             r.actors,
             r.vehicle_collisions,
             r.pedestrian_collisions,
             r.crossings,
             r.mean_vehicle_speed_mps,
-            r.traffic_share
+            r.traffic_share,
+            r.stuck_removed
         );
         assert!(r.actors[0] >= 30, "{town}: {} vehicles", r.actors[0]);
         assert_eq!(r.vehicle_collisions, 0, "{town}: vehicles collided");

@@ -18,6 +18,7 @@ use crate::metrics::{Exclusion, Infraction, ScoringRules, route_completion, scor
 use crate::rco::{Rco, RcoStats, ReasonerLedger, TickTrace};
 use crate::stage::scenario::ScenarioEvent;
 use crate::stage::town_world::TownWorld;
+use crate::traffic::StuckRemoval;
 
 /// One infraction as `rco run --json` lists it.
 #[derive(Debug, Clone, Serialize)]
@@ -94,6 +95,9 @@ pub struct RunResult {
     pub closest_vru_m: Option<f64>,
     /// What the scenarios did.
     pub scenario_events: Vec<ScenarioEvent>,
+    /// NPC drivers taken out of the world because they stood 90 s (as CARLA's Traffic Manager
+    /// does), in order.
+    pub stuck_npcs_removed: Vec<StuckRemoval>,
     /// Images written.
     pub images: Vec<String>,
     /// The agent's account of its last decision.
@@ -298,6 +302,7 @@ pub(super) fn score(
             .is_finite()
             .then_some(episode.monitor.closest_vru_m),
         scenario_events: world.scenario_events().to_vec(),
+        stuck_npcs_removed: world.traffic.stuck_removals().to_vec(),
         images,
         last_decision: match rco {
             Some(r) if r.overriding() => format!("LLM-RCO: {}", r.last_reason()),

@@ -11,6 +11,7 @@ mod population;
 pub mod sidewalks;
 pub mod soak;
 mod stepping;
+mod stuck;
 pub mod walker;
 
 use std::sync::Arc;
@@ -21,6 +22,7 @@ use serde::{Deserialize, Serialize};
 use driver::Driver;
 use lights::LampBindings;
 use sidewalks::SidewalkGraph;
+pub use stuck::StuckRemoval;
 use walker::Walker;
 
 use crate::kinds::ObjectClass;
@@ -182,6 +184,8 @@ pub struct Traffic {
     poses: Vec<Option<([f64; 2], f64, f64)>>,
     /// Whether the ego entered its junction against the signal or sign, as the drivers see it.
     ego_conduct: ego_conduct::EgoConduct,
+    /// Idle clocks of the drivers, and the stuck ones removed.
+    stuck: stuck::StuckWatch,
 }
 
 impl std::fmt::Debug for Traffic {

@@ -100,6 +100,7 @@ impl Traffic {
             decide_every: 10,
             poses: vec![],
             ego_conduct: Default::default(),
+            stuck: Default::default(),
         };
         let (nv, _np, _nb) = match density {
             Density::None => (0, 0, 0),
@@ -244,6 +245,7 @@ impl Traffic {
 
     /// Puts an actor in motion (scenarios).
     pub fn activate(&mut self, actor: usize, motion: Motion) {
+        self.stuck.exempt(actor);
         if let Some(a) = self.actors.get_mut(actor) {
             a.motion = motion;
         }

@@ -38,6 +38,8 @@ pub struct SoakReport {
     pub mean_vehicle_speed_mps: f64,
     /// Share of vehicles that moved at least 50 m.
     pub moving_share: f64,
+    /// Drivers taken out of the world because they stood 90 s (CARLA's Traffic Manager rule).
+    pub stuck_removed: usize,
     /// Wall time in traffic updates (s).
     pub traffic_wall_s: f64,
     /// Wall time in physics (s).
@@ -217,6 +219,7 @@ pub fn run(
         pedestrians_on_road_off_crosswalk: off_crosswalk,
         mean_vehicle_speed_mps: speed_sum / speed_n.max(1) as f64,
         moving_share: moving as f64 / vehicles.len().max(1) as f64,
+        stuck_removed: traffic.stuck_removals().len(),
         traffic_wall_s: traffic_wall,
         physics_wall_s: physics_wall,
         traffic_share: traffic_wall / (traffic_wall + physics_wall).max(1e-9),

@@ -179,6 +179,7 @@ impl Traffic {
                 view.occupied.entry(r).or_default().push(i);
             }
         }
+        self.remove_stuck(t);
     }
 
     fn update_lamps(&mut self, sim: &mut Simulation, _t: f64) {

@@ -1,0 +1,144 @@
+//! The stuck-driver removal: the clocks (speed and a non-green signal restart them, the one
+//! idle longest goes first, ten seconds between removals, scenario actors kept), and in a
+//! real town a driver queued behind a parked ego for 90 s leaves the world.
+
+use std::sync::Arc;
+
+use super::*;
+use crate::kinds::atmosphere::Atmosphere;
+use crate::sim::Simulation;
+use crate::town::Town;
+use crate::town::network::LaneKind;
+use crate::traffic::Density;
+use crate::vehicle::Action;
+
+fn idle(actor: usize, speed_mps: f64) -> DriverIdle {
+    DriverIdle {
+        actor,
+        speed_mps,
+        at_non_green_signal: false,
+    }
+}
+
+#[test]
+fn a_driver_standing_ninety_seconds_is_removed_and_not_before() {
+    let mut w = StuckWatch::default();
+    assert_eq!(w.update(0.0, &[idle(3, 0.0)]), None);
+    assert_eq!(w.update(89.9, &[idle(3, 0.5)]), None);
+    assert_eq!(w.update(90.0, &[idle(3, 0.5)]), Some(3));
+    w.record(3, "vehicle_3", 90.0);
+    assert_eq!(w.removed().len(), 1);
+    assert_eq!(w.removed()[0].actor, "vehicle_3");
+    assert!((w.removed()[0].idle_s - 90.0).abs() < 1e-9);
+}
+
+#[test]
+fn moving_or_waiting_at_a_red_light_restarts_the_clock() {
+    let mut w = StuckWatch::default();
+    w.update(0.0, &[idle(0, 0.0)]);
+    w.update(50.0, &[idle(0, 0.9)]);
+    assert_eq!(w.update(139.0, &[idle(0, 0.0)]), None);
+    let at_red = DriverIdle {
+        at_non_green_signal: true,
+        ..idle(0, 0.0)
+    };
+    w.update(139.5, &[at_red]);
+    assert_eq!(w.update(229.0, &[idle(0, 0.0)]), None);
+    assert_eq!(w.update(229.5, &[idle(0, 0.0)]), Some(0));
+}
+
+#[test]
+fn the_longest_idle_goes_first_and_removals_are_ten_seconds_apart() {
+    let mut w = StuckWatch::default();
+    w.update(0.0, &[idle(1, 0.0), idle(2, 5.0)]);
+    w.update(5.0, &[idle(1, 0.0), idle(2, 0.0)]);
+    assert_eq!(w.update(95.0, &[idle(1, 0.0), idle(2, 0.0)]), Some(1));
+    w.record(1, "vehicle_1", 95.0);
+    assert_eq!(w.update(100.0, &[idle(2, 0.0)]), None, "too soon after");
+    assert_eq!(w.update(105.0, &[idle(2, 0.0)]), Some(2));
+}
+
+#[test]
+fn scenario_actors_and_drivers_that_left_keep_no_clock() {
+    let mut w = StuckWatch::default();
+    w.exempt(4);
+    w.update(0.0, &[idle(4, 0.0), idle(5, 0.0)]);
+    assert_eq!(
+        w.update(200.0, &[idle(4, 0.0)]),
+        None,
+        "5 left; 4 is exempt"
+    );
+    assert_eq!(w.update(250.0, &[idle(5, 0.0)]), None, "5 starts afresh");
+    assert_eq!(w.update(340.0, &[idle(5, 0.0)]), Some(5));
+}
+
+/// A background driver sent down a lane toward the ego parked on it stops behind the ego and
+/// leaves the world 90 s after it came to a stand.
+#[test]
+fn a_driver_queued_behind_a_parked_ego_leaves_after_ninety_seconds() {
+    let town = Arc::new(Town::load("arterial").expect("built-in town"));
+    let density = Density::Low;
+    let pool = density.pool(&town);
+    let model = town
+        .compile(&Atmosphere::default(), pool, 3)
+        .load()
+        .expect("model");
+    let mut sim = Simulation::new(model, 0.9).expect("simulation");
+    let net = &town.network;
+    let lane = net
+        .lanes
+        .iter()
+        .find(|l| {
+            l.kind == LaneKind::Driving
+                && l.path.length_m() > 90.0
+                && !matches!(l.end_control, EndControl::Signal { .. })
+        })
+        .expect("a long lane without a signal")
+        .id;
+    let path = &net.lanes[lane].path;
+    let (at, ahead) = (path.point_at(50.0), path.point_at(51.0));
+    sim.place_ego(at[0], at[1], (ahead[1] - at[1]).atan2(ahead[0] - at[0]));
+    let mut traffic = Traffic::spawn(town.clone(), &sim, pool, density, 3, at, Default::default())
+        .expect("traffic");
+    let follower = traffic
+        .actors
+        .iter()
+        .position(|a| matches!(a.motion, Motion::Drive(ref d) if !d.bicycle))
+        .expect("a driven car");
+    let Motion::Drive(d) = &traffic.actors[follower].motion else {
+        unreachable!("chosen as a driver");
+    };
+    let mut d = d.clone();
+    (d.route, d.s_m, d.speed_mps, d.reservation) = (vec![lane], 5.0, 8.0, None);
+    traffic.actors[follower].motion = Motion::Drive(d);
+    let mut last_moving_s = 0.0;
+    let mut removed_at = None;
+    while sim.time_s() < 150.0 && removed_at.is_none() {
+        let ego = sim.ego_state();
+        traffic.step(&mut sim, &ego);
+        sim.step(Action::FULL_BRAKE).expect("physics");
+        match &traffic.actors[follower].motion {
+            Motion::Drive(d) => {
+                let gap = path.project(d.pose(net).0).map_or(0.0, |p| 50.0 - p.s_m);
+                assert!(gap > 4.0, "the driver stops behind the ego ({gap:.1} m)");
+                if d.speed_mps > STOPPED_SPEED_MPS {
+                    last_moving_s = sim.time_s();
+                }
+            }
+            _ => removed_at = Some(sim.time_s()),
+        }
+    }
+    let removed_at = removed_at.expect("the queued driver was removed");
+    let stood = removed_at - last_moving_s;
+    assert!(
+        (STUCK_AFTER_S..STUCK_AFTER_S + 0.2).contains(&stood),
+        "removed after standing {stood:.2} s"
+    );
+    let record = traffic
+        .stuck_removals()
+        .iter()
+        .find(|r| r.actor == traffic.actors[follower].name)
+        .expect("the removal is reported");
+    assert!(record.idle_s >= STUCK_AFTER_S);
+    assert!(traffic.actor_pose(follower).is_none(), "out of the world");
+}
