@@ -12,9 +12,28 @@ use super::{Actor, Motion, Traffic, lights};
 use crate::sim::Simulation;
 use crate::town::compile::HIDDEN_Z_M;
 use crate::town::network::{LaneKind, LightState, v2};
-use crate::vehicle::EgoState;
+use crate::vehicle::{EgoState, FRONT_BUMPER_M};
 
 pub(super) const DECISION_DT_S: f64 = 0.05;
+
+/// The ego's footprint as the actors see it: length and width (m).
+const EGO_SIZE_M: [f64; 2] = [4.6, 1.85];
+
+/// The centre of the ego's collision shell, which sits behind its body origin (m).
+fn ego_shell_centre(ego: &EgoState) -> [f64; 2] {
+    let back = FRONT_BUMPER_M - EGO_SIZE_M[0] / 2.0;
+    let (s, c) = ego.yaw_rad.sin_cos();
+    [ego.x_m + c * back, ego.y_m + s * back]
+}
+
+/// Whether `at` lies within `margin` of the footprint `size` centred at `centre`, heading `yaw`.
+fn in_box(at: [f64; 2], centre: [f64; 2], yaw: f64, size: [f64; 2], margin: f64) -> bool {
+    let d = v2::sub(at, centre);
+    let (s, c) = yaw.sin_cos();
+    let lon = d[0] * c + d[1] * s;
+    let lat = -d[0] * s + d[1] * c;
+    lon.abs() < size[0] / 2.0 + margin && lat.abs() < size[1] / 2.0 + margin
+}
 
 /// Obstacle circles of a footprint: cars as three circles along their length.
 fn circles(
@@ -77,6 +96,8 @@ impl Traffic {
         for (i, w) in walker_updates {
             self.actors[i].motion = Motion::Walk(w);
         }
+        let shell = ego_shell_centre(ego);
+        let touching = sim.bodies_touching_ego();
         for a in &mut self.actors {
             match &mut a.motion {
                 Motion::Drive(d) => driver::integrate(d, net, dt),
@@ -84,8 +105,21 @@ impl Traffic {
                     s_m,
                     speed_mps,
                     path,
+                    held,
                 } => {
-                    *s_m = (*s_m + *speed_mps * dt).min(path.length_m());
+                    // A scripted actor that has run into the ego stops against it, as a real
+                    // one would, instead of pushing the car aside (mocap bodies have no give):
+                    // it holds from the first contact until the car is 0.5 m clear of it.
+                    if touching.contains(&a.body) {
+                        *held = true;
+                    } else if *held {
+                        let half = a.size_m[0].max(a.size_m[1]) / 2.0;
+                        let at = path.point_at(*s_m);
+                        *held = in_box(at, shell, ego.yaw_rad, EGO_SIZE_M, half + 0.5);
+                    }
+                    if !*held {
+                        *s_m = (*s_m + *speed_mps * dt).min(path.length_m());
+                    }
                 }
                 _ => {}
             }
@@ -111,7 +145,7 @@ impl Traffic {
         circles(
             [ego.x_m, ego.y_m],
             ego.yaw_rad,
-            [4.6, 1.85],
+            EGO_SIZE_M,
             ego.speed_mps.max(0.0),
             driver::EGO,
             &mut obstacles,
@@ -221,10 +255,11 @@ impl Traffic {
                 path,
                 s_m,
                 speed_mps,
+                held,
             } => {
                 let p = path.point_at(*s_m);
                 let q = path.point_at(*s_m + 0.3);
-                let moving = *s_m < path.length_m();
+                let moving = *s_m < path.length_m() && !*held;
                 Some((
                     p,
                     (q[1] - p[1]).atan2(q[0] - p[0]),
@@ -316,13 +351,8 @@ struct CrossingState<'a> {
 
 impl CrossingView for CrossingState<'_> {
     fn vehicle_at(&self, at: [f64; 2]) -> bool {
-        let hit = |p: [f64; 2], h: f64, size: [f64; 2]| {
-            let d = v2::sub(at, p);
-            let lon = d[0] * h.cos() + d[1] * h.sin();
-            let lat = -d[0] * h.sin() + d[1] * h.cos();
-            lon.abs() < size[0] / 2.0 + 0.4 && lat.abs() < size[1] / 2.0 + 0.4
-        };
-        if hit([self.ego.x_m, self.ego.y_m], self.ego.yaw_rad, [4.6, 1.85]) {
+        let hit = |p: [f64; 2], h: f64, size: [f64; 2]| in_box(at, p, h, size, 0.4);
+        if hit([self.ego.x_m, self.ego.y_m], self.ego.yaw_rad, EGO_SIZE_M) {
             return true;
         }
         self.traffic_actors.iter().any(|a| {
@@ -392,3 +422,7 @@ impl CrossingView for CrossingState<'_> {
         })
     }
 }
+
+#[cfg(test)]
+#[path = "stepping_tests.rs"]
+mod tests;
