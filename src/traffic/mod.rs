@@ -12,6 +12,8 @@ pub mod sidewalks;
 pub mod soak;
 mod stepping;
 mod stuck;
+#[cfg(test)]
+mod test_rig;
 pub mod walker;
 
 use std::sync::Arc;

@@ -1,44 +1,30 @@
 //! A scripted actor that runs into the ego stops against it: the contact is made (and so
 //! scored), and the car is not pushed aside.
 
-use std::sync::Arc;
-
 use crate::kinds::ObjectClass;
-use crate::kinds::atmosphere::Atmosphere;
-use crate::sim::Simulation;
-use crate::town::Town;
 use crate::town::network::LaneKind;
-use crate::traffic::{Density, Motion, Traffic};
+use crate::traffic::{Density, Motion, Traffic, test_rig};
 use crate::vehicle::Action;
 
 #[test]
 fn a_scripted_cyclist_that_hits_the_ego_stops_and_does_not_shove_it() {
-    let town = Arc::new(Town::load("arterial").expect("built-in town"));
-    let pool = Density::Low.pool(&town);
-    let model = town
-        .compile(&Atmosphere::default(), pool, 1)
-        .load()
-        .expect("model");
-    let mut sim = Simulation::new(model, 0.9).expect("simulation");
-    let net = &town.network;
-    let lane = net
+    let mut rig = test_rig::arterial(1);
+    let lane = rig
+        .town
+        .network
         .lanes
         .iter()
         .find(|l| l.kind == LaneKind::Driving && l.path.length_m() > 60.0)
-        .expect("a long lane");
-    let (at, ahead) = (lane.path.point_at(30.0), lane.path.point_at(31.0));
-    let yaw = (ahead[1] - at[1]).atan2(ahead[0] - at[0]);
-    sim.place_ego(at[0], at[1], yaw);
-    let mut traffic = Traffic::spawn(
-        town.clone(),
-        &sim,
+        .expect("a long lane")
+        .id;
+    let (at, yaw) = rig.park_ego(lane, 30.0);
+    let test_rig::Rig {
+        town,
         pool,
-        Density::None,
-        1,
-        at,
-        Default::default(),
-    )
-    .expect("traffic");
+        mut sim,
+    } = rig;
+    let mut traffic = Traffic::spawn(town, &sim, pool, Density::None, 1, at, Default::default())
+        .expect("traffic");
     let bike = traffic.reserved(ObjectClass::Bicycle, 1)[0];
     // From 8 m to the right of the car, across it to 8 m on its left, at 5 m/s.
     let left = [-yaw.sin(), yaw.cos()];

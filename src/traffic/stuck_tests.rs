@@ -2,14 +2,9 @@
 //! idle longest goes first, ten seconds between removals, scenario actors kept), and in a
 //! real town a driver queued behind a parked ego for 90 s leaves the world.
 
-use std::sync::Arc;
-
 use super::*;
-use crate::kinds::atmosphere::Atmosphere;
-use crate::sim::Simulation;
-use crate::town::Town;
 use crate::town::network::LaneKind;
-use crate::traffic::Density;
+use crate::traffic::{Density, test_rig};
 use crate::vehicle::Action;
 
 fn idle(actor: usize, speed_mps: f64) -> DriverIdle {
@@ -76,15 +71,8 @@ fn scenario_actors_and_drivers_that_left_keep_no_clock() {
 /// leaves the world 90 s after it came to a stand.
 #[test]
 fn a_driver_queued_behind_a_parked_ego_leaves_after_ninety_seconds() {
-    let town = Arc::new(Town::load("arterial").expect("built-in town"));
-    let density = Density::Low;
-    let pool = density.pool(&town);
-    let model = town
-        .compile(&Atmosphere::default(), pool, 3)
-        .load()
-        .expect("model");
-    let mut sim = Simulation::new(model, 0.9).expect("simulation");
-    let net = &town.network;
+    let mut rig = test_rig::arterial(3);
+    let net = &rig.town.network;
     let lane = net
         .lanes
         .iter()
@@ -95,11 +83,24 @@ fn a_driver_queued_behind_a_parked_ego_leaves_after_ninety_seconds() {
         })
         .expect("a long lane without a signal")
         .id;
+    let (at, _) = rig.park_ego(lane, 50.0);
+    let test_rig::Rig {
+        town,
+        pool,
+        mut sim,
+    } = rig;
+    let net = &town.network;
     let path = &net.lanes[lane].path;
-    let (at, ahead) = (path.point_at(50.0), path.point_at(51.0));
-    sim.place_ego(at[0], at[1], (ahead[1] - at[1]).atan2(ahead[0] - at[0]));
-    let mut traffic = Traffic::spawn(town.clone(), &sim, pool, density, 3, at, Default::default())
-        .expect("traffic");
+    let mut traffic = Traffic::spawn(
+        town.clone(),
+        &sim,
+        pool,
+        Density::Low,
+        3,
+        at,
+        Default::default(),
+    )
+    .expect("traffic");
     let follower = traffic
         .actors
         .iter()
