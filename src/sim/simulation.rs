@@ -170,28 +170,6 @@ impl Simulation {
         self.ego.state(&self.data)
     }
 
-    /// Bodies in a penetrating contact with the ego's body after the last step.
-    pub fn bodies_touching_ego(&self) -> Vec<usize> {
-        let ids = self.model().geom_bodyid();
-        let ego = self.ego.body;
-        self.data
-            .contact()
-            .iter()
-            .filter(|c| c.dist <= 0.0)
-            .filter_map(|c| {
-                let (b1, b2) = (
-                    ids[c.geom[0] as usize] as usize,
-                    ids[c.geom[1] as usize] as usize,
-                );
-                match (b1 == ego, b2 == ego) {
-                    (true, false) => Some(b2),
-                    (false, true) => Some(b1),
-                    _ => None,
-                }
-            })
-            .collect()
-    }
-
     /// Places the ego car at a pose, standing still (a test-rig and episode-start operation).
     pub fn place_ego(&mut self, x_m: f64, y_m: f64, yaw_rad: f64) {
         let q = self.ego.qpos;

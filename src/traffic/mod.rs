@@ -98,8 +98,6 @@ pub enum Motion {
         s_m: f64,
         /// Speed (m/s).
         speed_mps: f64,
-        /// Stopped against the ego after running into it, until the car is clear.
-        held: bool,
     },
     /// Standing at a pose (scenario occluders).
     Parked {

@@ -12,19 +12,12 @@ use super::{Actor, Motion, Traffic, lights};
 use crate::sim::Simulation;
 use crate::town::compile::HIDDEN_Z_M;
 use crate::town::network::{LaneKind, LightState, v2};
-use crate::vehicle::{EgoState, FRONT_BUMPER_M};
+use crate::vehicle::EgoState;
 
 pub(super) const DECISION_DT_S: f64 = 0.05;
 
 /// The ego's footprint as the actors see it: length and width (m).
 const EGO_SIZE_M: [f64; 2] = [4.6, 1.85];
-
-/// The centre of the ego's collision shell, which sits behind its body origin (m).
-fn ego_shell_centre(ego: &EgoState) -> [f64; 2] {
-    let back = FRONT_BUMPER_M - EGO_SIZE_M[0] / 2.0;
-    let (s, c) = ego.yaw_rad.sin_cos();
-    [ego.x_m + c * back, ego.y_m + s * back]
-}
 
 /// Whether `at` lies within `margin` of the footprint `size` centred at `centre`, heading `yaw`.
 fn in_box(at: [f64; 2], centre: [f64; 2], yaw: f64, size: [f64; 2], margin: f64) -> bool {
@@ -96,8 +89,6 @@ impl Traffic {
         for (i, w) in walker_updates {
             self.actors[i].motion = Motion::Walk(w);
         }
-        let shell = ego_shell_centre(ego);
-        let touching = sim.bodies_touching_ego();
         for a in &mut self.actors {
             match &mut a.motion {
                 Motion::Drive(d) => driver::integrate(d, net, dt),
@@ -105,21 +96,8 @@ impl Traffic {
                     s_m,
                     speed_mps,
                     path,
-                    held,
                 } => {
-                    // A scripted actor that has run into the ego stops against it, as a real
-                    // one would, instead of pushing the car aside (mocap bodies have no give):
-                    // it holds from the first contact until the car is 0.5 m clear of it.
-                    if touching.contains(&a.body) {
-                        *held = true;
-                    } else if *held {
-                        let half = a.size_m[0].max(a.size_m[1]) / 2.0;
-                        let at = path.point_at(*s_m);
-                        *held = in_box(at, shell, ego.yaw_rad, EGO_SIZE_M, half + 0.5);
-                    }
-                    if !*held {
-                        *s_m = (*s_m + *speed_mps * dt).min(path.length_m());
-                    }
+                    *s_m = (*s_m + *speed_mps * dt).min(path.length_m());
                 }
                 _ => {}
             }
@@ -255,11 +233,10 @@ impl Traffic {
                 path,
                 s_m,
                 speed_mps,
-                held,
             } => {
                 let p = path.point_at(*s_m);
                 let q = path.point_at(*s_m + 0.3);
-                let moving = *s_m < path.length_m() && !*held;
+                let moving = *s_m < path.length_m();
                 Some((
                     p,
                     (q[1] - p[1]).atan2(q[0] - p[0]),
@@ -422,7 +399,3 @@ impl CrossingView for CrossingState<'_> {
         })
     }
 }
-
-#[cfg(test)]
-#[path = "stepping_tests.rs"]
-mod tests;

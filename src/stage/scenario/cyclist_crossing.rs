@@ -40,7 +40,6 @@ pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Opt
                 path: crate::control::LanePath::new(vec![start, end], false),
                 s_m: 0.0,
                 speed_mps: 5.0,
-                held: false,
             },
         );
         return Some(format!("cyclist crosses junction {}", node.spec.id));
