@@ -18,7 +18,7 @@ use crate::metrics::{Exclusion, Infraction, ScoringRules, route_completion, scor
 use crate::rco::{Rco, RcoStats, ReasonerLedger, TickTrace};
 use crate::stage::scenario::ScenarioEvent;
 use crate::stage::town_world::TownWorld;
-use crate::traffic::StuckRemoval;
+use crate::traffic::{ContactRemoval, StuckRemoval};
 
 /// One infraction as `rco run --json` lists it.
 #[derive(Debug, Clone, Serialize)]
@@ -98,6 +98,9 @@ pub struct RunResult {
     /// NPC drivers taken out of the world because they stood 90 s (as CARLA's Traffic Manager
     /// does), in order.
     pub stuck_npcs_removed: Vec<StuckRemoval>,
+    /// Scripted scenario actors taken out of the world after they had stood 5 s against the
+    /// car that hit them (or that they hit), in order.
+    pub actors_removed_after_contact: Vec<ContactRemoval>,
     /// Images written.
     pub images: Vec<String>,
     /// The agent's account of its last decision.
@@ -303,6 +306,7 @@ pub(super) fn score(
             .then_some(episode.monitor.closest_vru_m),
         scenario_events: world.scenario_events().to_vec(),
         stuck_npcs_removed: world.traffic.stuck_removals().to_vec(),
+        actors_removed_after_contact: world.traffic.contact_removals().to_vec(),
         images,
         last_decision: match rco {
             Some(r) if r.overriding() => format!("LLM-RCO: {}", r.last_reason()),

@@ -170,6 +170,28 @@ impl Simulation {
         self.ego.state(&self.data)
     }
 
+    /// Bodies in a penetrating contact with the ego's body after the last step.
+    pub fn bodies_touching_ego(&self) -> Vec<usize> {
+        let ids = self.model().geom_bodyid();
+        let ego = self.ego.body;
+        let body = |g: i32| {
+            usize::try_from(g)
+                .ok()
+                .and_then(|g| ids.get(g))
+                .map(|&b| b as usize)
+        };
+        self.data
+            .contact()
+            .iter()
+            .filter(|c| c.dist <= 0.0)
+            .filter_map(|c| match (body(c.geom[0]), body(c.geom[1])) {
+                (Some(b1), Some(b2)) if b1 == ego && b2 != ego => Some(b2),
+                (Some(b1), Some(b2)) if b2 == ego && b1 != ego => Some(b1),
+                _ => None,
+            })
+            .collect()
+    }
+
     /// Places the ego car at a pose, standing still (a test-rig and episode-start operation).
     pub fn place_ego(&mut self, x_m: f64, y_m: f64, yaw_rad: f64) {
         let q = self.ego.qpos;

@@ -4,6 +4,7 @@
 //! IDM, lights, stop signs, junction reservations, crossings) run at 20 Hz, motion at the
 //! physics rate.
 
+mod contact;
 pub mod driver;
 mod ego_conduct;
 pub mod lights;
@@ -21,6 +22,7 @@ use std::sync::Arc;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+pub use contact::ContactRemoval;
 use driver::Driver;
 use lights::LampBindings;
 use sidewalks::SidewalkGraph;
@@ -98,6 +100,9 @@ pub enum Motion {
         s_m: f64,
         /// Speed (m/s).
         speed_mps: f64,
+        /// Since when it has stood against the ego after running into it (s); `None` while
+        /// it moves (see [`contact`]).
+        held_since_s: Option<f64>,
     },
     /// Standing at a pose (scenario occluders).
     Parked {
@@ -188,6 +193,8 @@ pub struct Traffic {
     ego_conduct: ego_conduct::EgoConduct,
     /// Idle clocks of the drivers, and the stuck ones removed.
     stuck: stuck::StuckWatch,
+    /// Scripted actors that left the world after waiting against the car.
+    contact_removals: Vec<ContactRemoval>,
 }
 
 impl std::fmt::Debug for Traffic {

@@ -101,6 +101,7 @@ impl Traffic {
             poses: vec![],
             ego_conduct: Default::default(),
             stuck: Default::default(),
+            contact_removals: Vec::new(),
         };
         let (nv, _np, _nb) = match density {
             Density::None => (0, 0, 0),

@@ -17,10 +17,16 @@ use crate::vehicle::EgoState;
 pub(super) const DECISION_DT_S: f64 = 0.05;
 
 /// The ego's footprint as the actors see it: length and width (m).
-const EGO_SIZE_M: [f64; 2] = [4.6, 1.85];
+pub(super) const EGO_SIZE_M: [f64; 2] = [4.6, 1.85];
 
 /// Whether `at` lies within `margin` of the footprint `size` centred at `centre`, heading `yaw`.
-fn in_box(at: [f64; 2], centre: [f64; 2], yaw: f64, size: [f64; 2], margin: f64) -> bool {
+pub(super) fn in_box(
+    at: [f64; 2],
+    centre: [f64; 2],
+    yaw: f64,
+    size: [f64; 2],
+    margin: f64,
+) -> bool {
     let d = v2::sub(at, centre);
     let (s, c) = yaw.sin_cos();
     let lon = d[0] * c + d[1] * s;
@@ -89,6 +95,8 @@ impl Traffic {
         for (i, w) in walker_updates {
             self.actors[i].motion = Motion::Walk(w);
         }
+        self.react_to_ego_contact(sim, ego, t);
+        let net = &self.town.network;
         for a in &mut self.actors {
             match &mut a.motion {
                 Motion::Drive(d) => driver::integrate(d, net, dt),
@@ -96,6 +104,7 @@ impl Traffic {
                     s_m,
                     speed_mps,
                     path,
+                    held_since_s: None,
                 } => {
                     *s_m = (*s_m + *speed_mps * dt).min(path.length_m());
                 }
@@ -233,10 +242,11 @@ impl Traffic {
                 path,
                 s_m,
                 speed_mps,
+                held_since_s,
             } => {
                 let p = path.point_at(*s_m);
                 let q = path.point_at(*s_m + 0.3);
-                let moving = *s_m < path.length_m();
+                let moving = *s_m < path.length_m() && held_since_s.is_none();
                 Some((
                     p,
                     (q[1] - p[1]).atan2(q[0] - p[0]),

@@ -40,6 +40,7 @@ pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Opt
                 path: crate::control::LanePath::new(vec![start, end], false),
                 s_m: 0.0,
                 speed_mps: 5.0,
+                held_since_s: None,
             },
         );
         return Some(format!("cyclist crosses junction {}", node.spec.id));

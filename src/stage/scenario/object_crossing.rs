@@ -42,6 +42,7 @@ pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Opt
                 path: crate::control::LanePath::new(vec![start, end], false),
                 s_m: 0.0,
                 speed_mps: 1.8,
+                held_since_s: None,
             },
         );
         return Some(format!(
