@@ -254,6 +254,7 @@ fn decisions_do_not_depend_on_what_the_mask_hides() {
                 dt_s: 0.05,
                 ego,
                 detections: &detections,
+                perception_frame: 0,
                 views: &[],
                 stop_line_m: None,
                 navigation: &nav,

@@ -6,9 +6,11 @@
 //! (PDM-Lite-style): the label source and the sanity reference.
 
 pub mod choice;
+pub mod cross_traffic;
 pub mod expert;
 pub mod perceived;
 pub mod python;
+pub mod tracks;
 
 use serde::{Deserialize, Serialize};
 
@@ -237,6 +239,9 @@ pub struct Observation<'a> {
     pub ego: EgoState,
     /// Detections of the latest frames (all three cameras).
     pub detections: &'a [Detection],
+    /// The number of perception frames taken before the one `detections` come from: it
+    /// changes when a new frame arrives.
+    pub perception_frame: u64,
     /// The latest camera frames as the cameras show them (the deficit painted in); empty
     /// where no frame was rendered (the expert without `--out`).
     pub views: &'a [CameraView],

@@ -21,6 +21,8 @@
 //! approach (read or not) — a signal whose whole assembly is painted over is not known at all.
 //! Stop signs count only when seen, in both settings; the map then says at which junction.
 
+use super::cross_traffic::blocking_vehicle;
+use super::tracks::VehicleTracks;
 use super::{Agent, JunctionAhead, JunctionControl, Observation, on_route, stopping_speed};
 use crate::control::PathFollower;
 use crate::kinds::ObjectClass;
@@ -50,6 +52,15 @@ const PEDESTRIAN_IN_LANE_M: f64 = 2.15;
 /// The speed at which a person beside the lane is passed (m/s).
 const PASSING_PEDESTRIAN_MPS: f64 = 3.0;
 
+/// How long a full stop at a stop sign lasts before the car may go (s).
+const STOP_SIGN_HOLD_S: f64 = 1.5;
+
+/// The gap to a vehicle arriving at the junction that a car waiting at a stop sign accepts
+/// (s); after [`GAP_SHRINKS_AFTER_S`] of waiting, [`SHORT_GAP_S`].
+const GAP_S: f64 = 3.0;
+const SHORT_GAP_S: f64 = 1.5;
+const GAP_SHRINKS_AFTER_S: f64 = 20.0;
+
 /// How much of the throttle a full steering lock takes away.
 const THROTTLE_PER_STEER: f64 = 0.7;
 
@@ -71,6 +82,8 @@ pub struct PerceivedAgent {
     /// The junction (as `heads_seen_at`) whose hold was force-released: the agent then drives
     /// through instead of stopping again at the line it stands on.
     released_at: Option<i64>,
+    /// The vehicles seen in the last frames, with their velocities.
+    tracks: VehicleTracks,
     reason: String,
 }
 
@@ -89,6 +102,7 @@ impl PerceivedAgent {
             last_light: None,
             heads_seen_at: None,
             released_at: None,
+            tracks: VehicleTracks::default(),
             reason: String::new(),
         }
     }
@@ -323,13 +337,24 @@ impl PerceivedAgent {
         let to_line = line - nav.progress_m - FRONT_BUMPER_M;
         if v < 0.1 && to_line < 3.0 {
             let since = *self.stopped_at_line_since_s.get_or_insert(t);
-            if t - since > 1.5 {
+            // After the full stop, go once no vehicle is moving in the junction or arriving
+            // within the accepted gap (the right of way of those already there).
+            let gap = if t - since > GAP_SHRINKS_AFTER_S {
+                SHORT_GAP_S
+            } else {
+                GAP_S
+            };
+            let blocking = blocking_vehicle(&self.tracks.tracks(), j.centre, j.radius_m, gap);
+            if t - since <= STOP_SIGN_HOLD_S {
+                plan.target = 0.0;
+                plan.why = "stopped at a stop sign".into();
+            } else if let Some(why) = blocking {
+                plan.target = 0.0;
+                plan.why = format!("yielding at a stop sign: {why}");
+            } else {
                 self.stops_done.push(key);
                 self.stop_required_at_s = None;
                 self.stopped_at_line_since_s = None;
-            } else {
-                plan.target = 0.0;
-                plan.why = "stopped at a stop sign".into();
             }
         } else {
             plan.stop_within = plan.stop_within.min(to_line - 0.3);
@@ -421,6 +446,8 @@ impl Agent for PerceivedAgent {
         let v = obs.ego.speed_mps.max(0.0);
         let (cruise, decel, margin) = style_figures(self.style, nav.speed_limit_mps, v);
         let creeping = obs.time_s < self.creep_until_s;
+        self.tracks
+            .update(obs.perception_frame, obs.time_s, &obs.ego, obs.detections);
         let lateral = match self.style {
             Style::Aggressive => 3.0,
             Style::Cautious => 2.5,

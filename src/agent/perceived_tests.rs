@@ -1,10 +1,12 @@
-//! The base agents' decisions on hand-made observations: people in and beside the lane.
+//! The base agents' decisions on hand-made observations: people in and beside the lane, and
+//! the wait at a stop sign for a vehicle crossing the junction.
 
 use super::*;
-use crate::agent::Navigation;
+use crate::agent::{JunctionAhead, JunctionControl, Navigation};
 use crate::control::LanePath;
 use crate::deficit::PixelBox;
 use crate::perception::Detection;
+use crate::town::network::Turn;
 use crate::vehicle::EgoState;
 
 fn sedan() -> SedanParams {
@@ -61,6 +63,7 @@ fn act(style: Style, detections: &[Detection]) -> (Action, String) {
             ..Default::default()
         },
         detections,
+        perception_frame: 0,
         views: &[],
         stop_line_m: None,
         navigation: &nav,
@@ -84,5 +87,82 @@ fn a_person_in_the_lane_is_stopped_for_and_one_on_the_kerb_is_passed_slowly() {
         let (a, why) = act(style, &[pedestrian(6.0, -2.8)]);
         assert!(why.contains("passing a pedestrian"), "{style:?}: {why}");
         assert!(a.brake <= 0.5, "{style:?}: {a:?} ({why})");
+    }
+}
+
+fn seen(class: ObjectClass, x: f64, y: f64) -> Detection {
+    Detection {
+        class,
+        ..pedestrian(x, y)
+    }
+}
+
+/// A `style` agent standing at a stop line with a junction (centre 8 m ahead, clearance 6 m)
+/// beyond it, for `seconds`, seeing the sign and what `cross` puts in each frame at `t`;
+/// returns the last action and why.
+fn wait_at_stop_sign(
+    style: Style,
+    seconds: f64,
+    cross: impl Fn(f64) -> Vec<Detection>,
+) -> (Action, String) {
+    let nav = Navigation {
+        path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
+        progress_m: 10.0,
+        speed_limit_mps: 13.9,
+        junctions: vec![JunctionAhead {
+            s_m: 13.0,
+            stop_line_s_m: 10.0 + FRONT_BUMPER_M + 0.5,
+            turn: Turn::Straight,
+            control: Some(JunctionControl::Stop),
+            centre: [8.0, 0.0],
+            radius_m: 6.0,
+        }],
+    };
+    let mut agent = PerceivedAgent::new(style, &sedan());
+    let mut out = (Action::FULL_BRAKE, String::new());
+    let ticks = (seconds / 0.05).round() as u64;
+    for k in 0..=ticks {
+        let t = k as f64 * 0.05;
+        // Frames at 10 Hz: every other tick.
+        let frame = k / 2;
+        let mut detections = vec![seen(ObjectClass::StopSign, 3.0, -3.0)];
+        detections.extend(cross(frame as f64 * 0.1));
+        let obs = Observation {
+            time_s: t,
+            dt_s: 0.05,
+            ego: EgoState::default(),
+            detections: &detections,
+            perception_frame: frame,
+            views: &[],
+            stop_line_m: None,
+            navigation: &nav,
+            privileged: None,
+        };
+        out = (agent.act(&obs), agent.last_reason().to_owned());
+    }
+    out
+}
+
+#[test]
+fn after_the_stop_the_car_waits_for_a_vehicle_crossing_the_junction() {
+    for style in [Style::Aggressive, Style::Cautious] {
+        // Nothing coming: it goes after its 1.5 s stop.
+        let (a, why) = wait_at_stop_sign(style, 2.0, |_| vec![]);
+        assert!(a.throttle > 0.0, "{style:?}: {a:?} ({why})");
+        // A car crossing from the right at 8 m/s, through the junction's centre at t = 2 s.
+        let crossing = |t: f64| vec![seen(ObjectClass::Vehicle, 8.0, -16.0 + 8.0 * t)];
+        let (a, why) = wait_at_stop_sign(style, 2.0, crossing);
+        assert!(
+            why.starts_with("yielding at a stop sign"),
+            "{style:?}: {why}"
+        );
+        assert_eq!(a.throttle, 0.0, "{style:?}: {a:?}");
+        // Once it has crossed and gone (past the junction, driving away), the car goes.
+        let (a, why) = wait_at_stop_sign(style, 4.0, crossing);
+        assert!(a.throttle > 0.0, "{style:?}: {a:?} ({why})");
+        // A car waiting at its own line on the cross street does not hold the car up.
+        let (a, why) =
+            wait_at_stop_sign(style, 2.0, |_| vec![seen(ObjectClass::Vehicle, 8.0, -9.0)]);
+        assert!(a.throttle > 0.0, "{style:?}: {a:?} ({why})");
     }
 }

@@ -355,6 +355,7 @@ impl Episode {
             dt_s: self.per_control as f64 * self.dt_s,
             ego: world.sim.ego_state(),
             detections: &self.detections,
+            perception_frame: self.frames,
             views: &self.views,
             stop_line_m: self.stop_line_m,
             navigation: &nav,

@@ -137,6 +137,7 @@ pub fn drive(
                 dt_s: per_control as f64 * dt,
                 ego,
                 detections: &[],
+                perception_frame: 0,
                 views: &[],
                 stop_line_m: None,
                 navigation: &nav,
