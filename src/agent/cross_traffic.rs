@@ -1,8 +1,9 @@
 //! Whether a junction is clear to enter from a stop, as a driver stopped at a stop sign judges
-//! it from the vehicles it sees ([`super::tracks`]): not while a vehicle moves inside the
-//! junction, nor while one moving toward it would arrive within the accepted gap.
+//! it from the vehicles and bicycles it sees ([`super::tracks`]): not while one moves inside
+//! the junction, nor while one moving toward it would arrive within the accepted gap.
 
 use super::tracks::Track;
+use crate::kinds::ObjectClass;
 
 /// Below this speed a vehicle counts as standing (m/s): one waiting at its own line.
 const MOVING_MPS: f64 = 1.0;
@@ -20,7 +21,7 @@ pub fn blocking_vehicle(
 ) -> Option<String> {
     tracks.iter().find_map(|t| {
         let speed = t.speed_mps();
-        if speed < MOVING_MPS {
+        if speed < MOVING_MPS || t.class == ObjectClass::Pedestrian {
             return None;
         }
         let to_centre = [centre[0] - t.at[0], centre[1] - t.at[1]];
@@ -48,6 +49,7 @@ mod tests {
 
     fn track(at: [f64; 2], v: [f64; 2]) -> Track {
         Track {
+            class: ObjectClass::Vehicle,
             at,
             velocity_mps: v,
         }

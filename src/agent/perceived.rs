@@ -22,7 +22,7 @@
 //! Stop signs count only when seen, in both settings; the map then says at which junction.
 
 use super::cross_traffic::blocking_vehicle;
-use super::tracks::VehicleTracks;
+use super::tracks::{RoadUserTracks, to_car};
 use super::{Agent, JunctionAhead, JunctionControl, Observation, on_route, stopping_speed};
 use crate::control::PathFollower;
 use crate::kinds::ObjectClass;
@@ -61,6 +61,12 @@ const GAP_S: f64 = 3.0;
 const SHORT_GAP_S: f64 = 1.5;
 const GAP_SHRINKS_AFTER_S: f64 = 20.0;
 
+/// How far ahead the cautious agent predicts the vehicles and bicycles it follows (s), as
+/// InterFuser's safety controller does; and the least speed it predicts from (m/s): below it a
+/// velocity is mostly the detections' jitter.
+const PREDICTION_HORIZONS_S: [f64; 2] = [1.0, 2.0];
+const PREDICTED_FROM_MPS: f64 = 1.0;
+
 /// How much of the throttle a full steering lock takes away.
 const THROTTLE_PER_STEER: f64 = 0.7;
 
@@ -82,8 +88,8 @@ pub struct PerceivedAgent {
     /// The junction (as `heads_seen_at`) whose hold was force-released: the agent then drives
     /// through instead of stopping again at the line it stands on.
     released_at: Option<i64>,
-    /// The vehicles seen in the last frames, with their velocities.
-    tracks: VehicleTracks,
+    /// The road users seen in the last frames, with their velocities.
+    tracks: RoadUserTracks,
     reason: String,
 }
 
@@ -102,7 +108,7 @@ impl PerceivedAgent {
             last_light: None,
             heads_seen_at: None,
             released_at: None,
-            tracks: VehicleTracks::default(),
+            tracks: RoadUserTracks::default(),
             reason: String::new(),
         }
     }
@@ -119,6 +125,14 @@ struct Plan {
 }
 
 impl Plan {
+    /// Stands short of an obstacle `gap` m ahead of the front bumper: the free distance, where
+    /// to stand, and the speed that stops in time.
+    fn stop_for(&mut self, gap: f64, margin: f64, decel: f64, why: impl FnOnce() -> String) {
+        self.free_distance = self.free_distance.min(gap);
+        self.stop_within = self.stop_within.min(gap - margin.min(2.0));
+        self.cap(stopping_speed(gap, margin, decel), why);
+    }
+
     /// Lowers the target to `v` (for the reason `why` gives) if that is lower.
     fn cap(&mut self, v: f64, why: impl FnOnce() -> String) {
         if v < self.target {
@@ -176,10 +190,48 @@ impl PerceivedAgent {
                 });
                 continue;
             }
-            plan.free_distance = plan.free_distance.min(gap);
-            plan.stop_within = plan.stop_within.min(gap - margin.min(2.0));
-            let vt = stopping_speed(gap, margin, decel);
-            plan.cap(vt, || format!("{:?} {:.1} m ahead", d.class, gap));
+            plan.stop_for(gap, margin, decel, || {
+                format!("{:?} {:.1} m ahead", d.class, gap)
+            });
+        }
+        if self.style == Style::Cautious && !creeping {
+            self.predicted_obstacles(obs, decel, margin, plan);
+        }
+    }
+
+    /// InterFuser's look ahead: the vehicles and bicycles followed over the last frames, where
+    /// they will be [`PREDICTION_HORIZONS_S`] from now if they keep their velocity. One that will
+    /// then be in the car's corridor, short of where the car itself can be by then (its speed
+    /// times the horizon, and the margin), is stopped for as if it were there now: a cyclist
+    /// crossing from the side is braked for before it is in the lane.
+    fn predicted_obstacles(&self, obs: &Observation<'_>, decel: f64, margin: f64, plan: &mut Plan) {
+        let nav = obs.navigation;
+        let ego = obs.ego;
+        let v = ego.speed_mps.max(0.0);
+        for t in self.tracks.tracks() {
+            let (radius, corridor) = match t.class {
+                ObjectClass::Vehicle => (2.3, 1.9),
+                ObjectClass::Bicycle => (0.9, 2.6),
+                _ => continue,
+            };
+            if t.speed_mps() < PREDICTED_FROM_MPS {
+                continue;
+            }
+            for after in PREDICTION_HORIZONS_S {
+                let Some((s, lat)) = on_route(nav, &ego, to_car(&ego, t.predicted(after))) else {
+                    continue;
+                };
+                if lat.abs() > corridor || s <= nav.progress_m {
+                    continue;
+                }
+                let gap = s - nav.progress_m - FRONT_BUMPER_M - radius;
+                if gap > v * after + margin {
+                    continue;
+                }
+                plan.stop_for(gap, margin, decel, || {
+                    format!("{:?} {gap:.1} m ahead in {after:.0} s", t.class)
+                });
+            }
         }
     }
 

@@ -166,3 +166,49 @@ fn after_the_stop_the_car_waits_for_a_vehicle_crossing_the_junction() {
         assert!(a.throttle > 0.0, "{style:?}: {a:?} ({why})");
     }
 }
+
+#[test]
+fn the_cautious_agent_brakes_for_a_cyclist_that_will_cross_its_lane() {
+    let nav = Navigation {
+        path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
+        progress_m: 10.0,
+        speed_limit_mps: 13.9,
+        junctions: vec![],
+    };
+    let drive = |style: Style| {
+        let mut agent = PerceivedAgent::new(style, &sedan());
+        let mut out = (Action::FULL_BRAKE, String::new());
+        for k in 0..=10_u64 {
+            let t = k as f64 * 0.05;
+            let frame = k / 2;
+            // From the right, 7 m ahead, toward the lane at 5 m/s: 3.5 m right of it at 0.5 s.
+            let ft = frame as f64 * 0.1;
+            let detections = [seen(ObjectClass::Bicycle, 7.0, -6.0 + 5.0 * ft)];
+            let obs = Observation {
+                time_s: t,
+                dt_s: 0.05,
+                ego: EgoState {
+                    speed_mps: 5.0,
+                    ..Default::default()
+                },
+                detections: &detections,
+                perception_frame: frame,
+                views: &[],
+                stop_line_m: None,
+                navigation: &nav,
+                privileged: None,
+            };
+            out = (agent.act(&obs), agent.last_reason().to_owned());
+        }
+        out
+    };
+    let (a, why) = drive(Style::Cautious);
+    // Its predicted place in 1 s, 7 m ahead of the centre: 4.1 m from the bumper, inside
+    // the safety controller's margin (max(3 m, 5 m/s × 1 s)).
+    assert!(why.contains("free distance 4.1 m"), "{why}");
+    assert!(a.brake > 0.99, "{a:?} ({why})");
+    // Where it is now it is outside the corridor: the aggressive agent, which does not
+    // predict, drives on.
+    let (a, why) = drive(Style::Aggressive);
+    assert!(a.brake == 0.0, "{a:?} ({why})");
+}
