@@ -22,7 +22,7 @@ use rco::traffic::{Density, Motion, Traffic};
 use rco::vehicle::Action;
 
 const GOLDEN_TRAFFIC_DIGEST: &str =
-    "a5d118f1badb35958adff2b456e4a05056672ca5055b531a55fab7afb205d820";
+    "cc347a95b178c9445dc6dde7a4b0373dbcc27fa64131610c2ff8812c47cfd46b";
 
 /// Per class (or per object name): pixels and mean image column.
 type Seen<K> = Vec<(K, u64, f64)>;

@@ -353,12 +353,14 @@ impl CrossingView for CrossingState<'_> {
 
     fn may_cross(&self, crosswalk: usize, duration_s: f64) -> bool {
         let cw = &self.net.crosswalks[crosswalk];
-        // Never step in front of a vehicle that is close, whatever the signal says.
+        // Never step in front of a vehicle that is moving close by, whatever the signal says.
+        // One standing at its stop line is no reason to wait: at a signalised crossing the head
+        // of the queue always stands there while pedestrians have their red-for-cars.
         let close = |p: [f64; 2], v: f64, h: f64| {
             let d = v2::dist(p, cw.centre);
             let toward = v2::dot(v2::sub(cw.centre, p), [h.cos(), h.sin()]) > 0.0;
-            d < cw.half_length_m + 3.0
-                || (toward && v > 0.5 && d < cw.half_length_m + 3.0 + 2.5 * v)
+            v > 0.5
+                && (d < cw.half_length_m + 3.0 || (toward && d < cw.half_length_m + 3.0 + 2.5 * v))
         };
         let vehicle_close = close(
             [self.ego.x_m, self.ego.y_m],

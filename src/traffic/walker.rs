@@ -61,11 +61,11 @@ impl Walker {
     ) {
         let e = g.edges[self.edge];
         let len = v2::dist(g.points[e.from], g.points[e.to]);
-        // At the kerb of a crossing: wait for the signal or a gap.
+        // At the kerb of a crossing: wait for the signal or a gap. Only a decision lets a
+        // walker step off, also one that has just arrived at the kerb between two decisions.
         if let WalkKind::Crossing { crosswalk } = e.kind
             && self.s_m <= 0.0
-            && (!decide && self.speed_mps == 0.0
-                || decide && !view.may_cross(crosswalk, len / self.pace_mps + 2.0))
+            && (!decide || !view.may_cross(crosswalk, len / self.pace_mps + 2.0))
         {
             self.speed_mps = 0.0;
             return;
@@ -116,3 +116,7 @@ impl Walker {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "walker_tests.rs"]
+mod tests;
