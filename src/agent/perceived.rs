@@ -9,7 +9,8 @@
 //! - both slow to 8.5 m/s within 45 m of a signal until they read its colour, which the default
 //!   320×240 cameras resolve from about 30 m;
 //! - `cautious`: at most 5 m/s, InterFuser's safety controller (full brake when the free distance
-//!   is below max(3 m, v·1 s)), and it holds at a signal it believes red: approaching a signal
+//!   is below max(3 m, v·1 s), also for a followed vehicle or bicycle where it will be 1 and 2 s
+//!   ahead), and it holds at a signal it believes red: approaching a signal
 //!   without reading its colour, it assumes red; a hold is force-released after 40 s.
 //!   InterFuser's own stuck rule (forced forward after 60 s standing) is left out: in a mutual
 //!   wait with an NPC it drives into the car it waits for (docs/closed-loop.md).
@@ -19,7 +20,9 @@
 //! the cautious one takes an unread signal for red before it sees the head); with `none`, the
 //! paper's setting and the default, a junction is signalised once a head is seen over its
 //! approach (read or not) — a signal whose whole assembly is painted over is not known at all.
-//! Stop signs count only when seen, in both settings; the map then says at which junction.
+//! Stop signs count only when seen, in both settings; the map then says at which junction. After
+//! the full stop both wait for the vehicles they see moving in or toward the junction
+//! ([`super::cross_traffic`]).
 
 use super::cross_traffic::blocking_vehicle;
 use super::tracks::{RoadUserTracks, to_car};

@@ -118,24 +118,42 @@ fn wait_at_stop_sign(
             radius_m: 6.0,
         }],
     };
+    drive_frames(style, &nav, 0.0, seconds, |t| {
+        let mut detections = vec![seen(ObjectClass::StopSign, 3.0, -3.0)];
+        detections.extend(cross(t));
+        detections
+    })
+}
+
+/// A `style` agent driven for `seconds` of 20 Hz ticks at `speed_mps` (its pose fixed at the
+/// origin), with 10 Hz frames whose detections `frame_at` gives for each frame's time; returns
+/// the last action and why.
+fn drive_frames(
+    style: Style,
+    nav: &Navigation,
+    speed_mps: f64,
+    seconds: f64,
+    frame_at: impl Fn(f64) -> Vec<Detection>,
+) -> (Action, String) {
     let mut agent = PerceivedAgent::new(style, &sedan());
     let mut out = (Action::FULL_BRAKE, String::new());
     let ticks = (seconds / 0.05).round() as u64;
     for k in 0..=ticks {
-        let t = k as f64 * 0.05;
         // Frames at 10 Hz: every other tick.
         let frame = k / 2;
-        let mut detections = vec![seen(ObjectClass::StopSign, 3.0, -3.0)];
-        detections.extend(cross(frame as f64 * 0.1));
+        let detections = frame_at(frame as f64 * 0.1);
         let obs = Observation {
-            time_s: t,
+            time_s: k as f64 * 0.05,
             dt_s: 0.05,
-            ego: EgoState::default(),
+            ego: EgoState {
+                speed_mps,
+                ..Default::default()
+            },
             detections: &detections,
             perception_frame: frame,
             views: &[],
             stop_line_m: None,
-            navigation: &nav,
+            navigation: nav,
             privileged: None,
         };
         out = (agent.act(&obs), agent.last_reason().to_owned());
@@ -175,32 +193,11 @@ fn the_cautious_agent_brakes_for_a_cyclist_that_will_cross_its_lane() {
         speed_limit_mps: 13.9,
         junctions: vec![],
     };
-    let drive = |style: Style| {
-        let mut agent = PerceivedAgent::new(style, &sedan());
-        let mut out = (Action::FULL_BRAKE, String::new());
-        for k in 0..=10_u64 {
-            let t = k as f64 * 0.05;
-            let frame = k / 2;
-            // From the right, 7 m ahead, toward the lane at 5 m/s: 3.5 m right of it at 0.5 s.
-            let ft = frame as f64 * 0.1;
-            let detections = [seen(ObjectClass::Bicycle, 7.0, -6.0 + 5.0 * ft)];
-            let obs = Observation {
-                time_s: t,
-                dt_s: 0.05,
-                ego: EgoState {
-                    speed_mps: 5.0,
-                    ..Default::default()
-                },
-                detections: &detections,
-                perception_frame: frame,
-                views: &[],
-                stop_line_m: None,
-                navigation: &nav,
-                privileged: None,
-            };
-            out = (agent.act(&obs), agent.last_reason().to_owned());
-        }
-        out
+    // From the right, 7 m ahead, toward the lane at 5 m/s: 3.5 m right of it at 0.5 s.
+    let drive = |style| {
+        drive_frames(style, &nav, 5.0, 0.5, |t| {
+            vec![seen(ObjectClass::Bicycle, 7.0, -6.0 + 5.0 * t)]
+        })
     };
     let (a, why) = drive(Style::Cautious);
     // Its predicted place in 1 s, 7 m ahead of the centre: 4.1 m from the bumper, inside

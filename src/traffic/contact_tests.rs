@@ -5,7 +5,6 @@
 
 use super::*;
 use crate::kinds::ObjectClass;
-use crate::town::network::LaneKind;
 use crate::traffic::{Density, Motion, test_rig};
 use crate::vehicle::Action;
 
@@ -89,22 +88,10 @@ fn touches(sim: &crate::sim::Simulation, body: usize) -> bool {
 #[test]
 fn a_crossing_cyclist_that_hits_a_standing_car_stops_and_then_leaves() {
     let mut rig = test_rig::arterial(1);
-    let lane = rig
-        .town
-        .network
-        .lanes
-        .iter()
-        .find(|l| l.kind == LaneKind::Driving && l.path.length_m() > 60.0)
-        .expect("a long lane")
-        .id;
+    let lane = rig.long_lane(60.0, |_| true);
     let (at, yaw) = rig.park_ego(lane, 30.0);
-    let test_rig::Rig {
-        town,
-        pool,
-        mut sim,
-    } = rig;
-    let mut traffic = Traffic::spawn(town, &sim, pool, Density::None, 1, at, Default::default())
-        .expect("traffic");
+    let mut traffic = rig.traffic(Density::None, 1, at);
+    let mut sim = rig.sim;
     let bike = traffic.reserved(ObjectClass::Bicycle, 1)[0];
     // From 8 m on the car's right, across it, to 8 m on its left, at 5 m/s.
     let left = [-yaw.sin(), yaw.cos()];
@@ -153,45 +140,18 @@ fn a_crossing_cyclist_that_hits_a_standing_car_stops_and_then_leaves() {
 #[test]
 fn a_driver_that_runs_into_the_cars_rear_stops_dead() {
     let mut rig = test_rig::arterial(2);
-    let lane = rig
-        .town
-        .network
-        .lanes
-        .iter()
-        .find(|l| l.kind == LaneKind::Driving && l.path.length_m() > 90.0)
-        .expect("a long lane")
-        .id;
+    let lane = rig.long_lane(90.0, |_| true);
     let (at, _) = rig.park_ego(lane, 50.0);
-    let test_rig::Rig {
-        town,
-        pool,
-        mut sim,
-    } = rig;
-    let mut traffic = Traffic::spawn(
-        town.clone(),
-        &sim,
-        pool,
-        Density::Low,
-        2,
-        at,
-        Default::default(),
-    )
-    .expect("traffic");
-    let car = traffic
-        .actors
-        .iter()
-        .position(|a| matches!(a.motion, Motion::Drive(ref d) if !d.bicycle))
-        .expect("a driven car");
-    let Motion::Drive(d) = &traffic.actors[car].motion else {
-        unreachable!("chosen as a driver");
-    };
-    // Its front 0.1 m into the ego's rear (shell centre 0.27 m behind the body origin).
-    let mut d = d.clone();
-    let rear_s =
-        50.0 - (stepping::EGO_SIZE_M[0] / 2.0 - FRONT_BUMPER_M) - stepping::EGO_SIZE_M[0] / 2.0;
-    let s_m = rear_s - d.length_m / 2.0 + 0.1;
-    (d.route, d.s_m, d.speed_mps, d.reservation) = (vec![lane], s_m, 3.0, None);
-    traffic.actors[car].motion = Motion::Drive(d);
+    let mut traffic = rig.traffic(Density::Low, 2, at);
+    // Its front 0.1 m into the ego's rear (the shell centre sits behind the body origin),
+    // still rolling at 3 m/s.
+    let shell_back_m = stepping::EGO_SIZE_M[0] / 2.0 - FRONT_BUMPER_M;
+    let rear_s = 50.0 - shell_back_m - stepping::EGO_SIZE_M[0] / 2.0;
+    let car = test_rig::send_car(&mut traffic, lane, rear_s, 3.0);
+    if let Motion::Drive(d) = &mut traffic.actors[car].motion {
+        d.s_m -= d.length_m / 2.0 - 0.1;
+    }
+    let mut sim = rig.sim;
     let body = traffic.actors[car].body;
     let mut s_at_contact = None;
     while sim.time_s() < 3.0 {

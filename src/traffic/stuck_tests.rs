@@ -3,7 +3,6 @@
 //! real town a driver queued behind a parked ego for 90 s leaves the world.
 
 use super::*;
-use crate::town::network::LaneKind;
 use crate::traffic::{Density, test_rig};
 use crate::vehicle::Action;
 
@@ -72,46 +71,15 @@ fn scenario_actors_and_drivers_that_left_keep_no_clock() {
 #[test]
 fn a_driver_queued_behind_a_parked_ego_leaves_after_ninety_seconds() {
     let mut rig = test_rig::arterial(3);
-    let net = &rig.town.network;
-    let lane = net
-        .lanes
-        .iter()
-        .find(|l| {
-            l.kind == LaneKind::Driving
-                && l.path.length_m() > 90.0
-                && !matches!(l.end_control, EndControl::Signal { .. })
-        })
-        .expect("a long lane without a signal")
-        .id;
+    let lane = rig.long_lane(90.0, |l| {
+        !matches!(l.end_control, EndControl::Signal { .. })
+    });
     let (at, _) = rig.park_ego(lane, 50.0);
-    let test_rig::Rig {
-        town,
-        pool,
-        mut sim,
-    } = rig;
+    let mut traffic = rig.traffic(Density::Low, 3, at);
+    let follower = test_rig::send_car(&mut traffic, lane, 5.0, 8.0);
+    let test_rig::Rig { town, mut sim, .. } = rig;
     let net = &town.network;
     let path = &net.lanes[lane].path;
-    let mut traffic = Traffic::spawn(
-        town.clone(),
-        &sim,
-        pool,
-        Density::Low,
-        3,
-        at,
-        Default::default(),
-    )
-    .expect("traffic");
-    let follower = traffic
-        .actors
-        .iter()
-        .position(|a| matches!(a.motion, Motion::Drive(ref d) if !d.bicycle))
-        .expect("a driven car");
-    let Motion::Drive(d) = &traffic.actors[follower].motion else {
-        unreachable!("chosen as a driver");
-    };
-    let mut d = d.clone();
-    (d.route, d.s_m, d.speed_mps, d.reservation) = (vec![lane], 5.0, 8.0, None);
-    traffic.actors[follower].motion = Motion::Drive(d);
     let mut last_moving_s = 0.0;
     let mut removed_at = None;
     while sim.time_s() < 150.0 && removed_at.is_none() {

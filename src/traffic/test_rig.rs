@@ -5,8 +5,9 @@ use std::sync::Arc;
 
 use crate::kinds::atmosphere::Atmosphere;
 use crate::sim::Simulation;
+use crate::town::network::{Lane, LaneKind};
 use crate::town::{ActorPool, Town};
-use crate::traffic::Density;
+use crate::traffic::{Density, Motion, Traffic};
 
 /// A town, its actor pool and a simulation of both.
 pub(super) struct Rig {
@@ -28,6 +29,31 @@ pub(super) fn arterial(seed: u64) -> Rig {
 }
 
 impl Rig {
+    /// The first driving lane longer than `min_length_m` that `keep` accepts.
+    pub fn long_lane(&self, min_length_m: f64, keep: impl Fn(&Lane) -> bool) -> usize {
+        self.town
+            .network
+            .lanes
+            .iter()
+            .find(|l| l.kind == LaneKind::Driving && l.path.length_m() > min_length_m && keep(l))
+            .expect("a long lane")
+            .id
+    }
+
+    /// The town's traffic at `density`, spawned with `seed` around `at`.
+    pub fn traffic(&self, density: Density, seed: u64, at: [f64; 2]) -> Traffic {
+        Traffic::spawn(
+            self.town.clone(),
+            &self.sim,
+            self.pool,
+            density,
+            seed,
+            at,
+            Default::default(),
+        )
+        .expect("traffic")
+    }
+
     /// Parks the ego on `lane` at arc length `s_m`, heading along it; returns where and the
     /// heading.
     pub fn park_ego(&mut self, lane: usize, s_m: f64) -> ([f64; 2], f64) {
@@ -37,4 +63,21 @@ impl Rig {
         self.sim.place_ego(at[0], at[1], yaw);
         (at, yaw)
     }
+}
+
+/// Takes the first driven car of `traffic` and sends it down `lane` alone from `s_m` at
+/// `speed_mps`; returns its actor index.
+pub(super) fn send_car(traffic: &mut Traffic, lane: usize, s_m: f64, speed_mps: f64) -> usize {
+    let car = traffic
+        .actors
+        .iter()
+        .position(|a| matches!(a.motion, Motion::Drive(ref d) if !d.bicycle))
+        .expect("a driven car");
+    let Motion::Drive(d) = &traffic.actors[car].motion else {
+        unreachable!("chosen as a driver");
+    };
+    let mut d = d.clone();
+    (d.route, d.s_m, d.speed_mps, d.reservation) = (vec![lane], s_m, speed_mps, None);
+    traffic.actors[car].motion = Motion::Drive(d);
+    car
 }
