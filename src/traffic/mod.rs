@@ -101,7 +101,7 @@ pub enum Motion {
         /// Speed (m/s).
         speed_mps: f64,
         /// Since when it has stood against the ego after running into it (s); `None` while
-        /// it moves (see [`contact`]).
+        /// it moves (`traffic/contact.rs`).
         held_since_s: Option<f64>,
     },
     /// Standing at a pose (scenario occluders).
