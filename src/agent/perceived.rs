@@ -399,11 +399,12 @@ impl PerceivedAgent {
             } else {
                 GAP_S
             };
-            let blocking = blocking_vehicle(&self.tracks.tracks(), j.centre, j.radius_m, gap);
             if t - since <= STOP_SIGN_HOLD_S {
                 plan.target = 0.0;
                 plan.why = "stopped at a stop sign".into();
-            } else if let Some(why) = blocking {
+            } else if let Some(why) =
+                blocking_vehicle(&self.tracks.tracks(), j.centre, j.radius_m, gap)
+            {
                 plan.target = 0.0;
                 plan.why = format!("yielding at a stop sign: {why}");
             } else {

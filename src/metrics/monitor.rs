@@ -448,10 +448,7 @@ impl InfractionMonitor {
         let pos = [ego.x_m, ego.y_m];
         // The bounding box's centre, half length and the segment at the rear.
         let half = (FRONT_BUMPER_M + REAR_BUMPER_M) / 2.0;
-        let centre = [
-            pos[0] + dir[0] * (FRONT_BUMPER_M - half),
-            pos[1] + dir[1] * (FRONT_BUMPER_M - half),
-        ];
+        let centre = ego.box_centre();
         let tail_close = [
             centre[0] - dir[0] * 0.8 * half,
             centre[1] - dir[1] * 0.8 * half,

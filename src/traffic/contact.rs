@@ -16,7 +16,7 @@ use serde::Serialize;
 
 use super::{Motion, Traffic, stepping};
 use crate::sim::Simulation;
-use crate::vehicle::{EgoState, FRONT_BUMPER_M};
+use crate::vehicle::EgoState;
 
 /// How far the car must be from a held actor's footprint for it to go on (m).
 pub const CLEAR_M: f64 = 0.5;
@@ -32,13 +32,6 @@ pub struct ContactRemoval {
     pub actor: String,
     /// How long it had been held by the car (s).
     pub held_s: f64,
-}
-
-/// The centre of the ego's collision shell, which sits behind its body origin.
-pub(super) fn ego_shell_centre(ego: &EgoState) -> [f64; 2] {
-    let back = FRONT_BUMPER_M - stepping::EGO_SIZE_M[0] / 2.0;
-    let (s, c) = ego.yaw_rad.sin_cos();
-    [ego.x_m + c * back, ego.y_m + s * back]
 }
 
 /// What a scripted actor does in one physics step.
@@ -67,7 +60,7 @@ pub(super) fn scripted_move(
     } else if held_since_s.is_some() {
         let near = stepping::in_box(
             at,
-            ego_shell_centre(ego),
+            ego.box_centre(),
             ego.yaw_rad,
             stepping::EGO_SIZE_M,
             half_m + CLEAR_M,
@@ -86,7 +79,7 @@ pub(super) fn scripted_move(
 /// Whether a driver at `at` heading `heading_rad` that touches the ego ran into it: the car's
 /// shell centre lies ahead of the driver's centre.
 pub(super) fn driver_ran_into_ego(at: [f64; 2], heading_rad: f64, ego: &EgoState) -> bool {
-    let c = ego_shell_centre(ego);
+    let c = ego.box_centre();
     let (s, co) = heading_rad.sin_cos();
     (c[0] - at[0]) * co + (c[1] - at[1]) * s > 0.0
 }

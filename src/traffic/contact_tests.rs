@@ -7,6 +7,7 @@ use super::*;
 use crate::kinds::ObjectClass;
 use crate::traffic::{Density, Motion, test_rig};
 use crate::vehicle::Action;
+use crate::vehicle::FRONT_BUMPER_M;
 
 fn ego_at(x_m: f64, y_m: f64) -> EgoState {
     EgoState {

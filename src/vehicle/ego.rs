@@ -1,6 +1,7 @@
 //! Handles into the compiled model for the ego sedan: joint addresses, actuators, sensors,
 //! sites and cameras, looked up once by name so the per-step code indexes arrays directly.
 
+use super::{FRONT_BUMPER_M, REAR_BUMPER_M};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
 
@@ -130,6 +131,15 @@ pub struct EgoState {
     pub accel_x_mps2: f64,
     /// Lateral acceleration (m/s²), from the accelerometer.
     pub accel_y_mps2: f64,
+}
+
+impl EgoState {
+    /// The centre of the car's bounding box, which sits behind its body origin (m).
+    pub fn box_centre(&self) -> [f64; 2] {
+        let back = FRONT_BUMPER_M - (FRONT_BUMPER_M + REAR_BUMPER_M) / 2.0;
+        let (s, c) = self.yaw_rad.sin_cos();
+        [self.x_m + c * back, self.y_m + s * back]
+    }
 }
 
 impl EgoHandles {
