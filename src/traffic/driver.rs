@@ -66,7 +66,10 @@ pub enum StopProgress {
         since_s: f64,
     },
     /// Has stopped; may go when the junction is clear.
-    Done,
+    Done {
+        /// When it stopped at the line.
+        arrived_s: f64,
+    },
 }
 
 /// One NPC driver (a car or a bicycle).
@@ -231,6 +234,9 @@ pub trait TrafficView {
     fn crosswalk_busy(&self, crosswalk: usize) -> bool;
     /// Whether the ego is in a junction it entered against the signal or a stop sign.
     fn ego_violating(&self) -> bool;
+    /// Whether a driver that stopped at `arrived_s` before the all-way stop `connector` crosses
+    /// must leave the ego its turn at `t_s` (`ego_conduct::EgoConduct::has_turn_before`).
+    fn ego_has_turn(&self, connector: usize, arrived_s: f64, t_s: f64) -> bool;
 }
 
 /// The gap (distance, speed) to the nearest obstacle on the path ahead, if any.
@@ -346,11 +352,11 @@ pub fn decide(
                 }
                 StopProgress::Waiting { since_s } => {
                     if t_s - since_s >= 1.0 {
-                        driver.stop = StopProgress::Done;
+                        driver.stop = StopProgress::Done { arrived_s: since_s };
                     }
                     blocked = true;
                 }
-                StopProgress::Done => {}
+                StopProgress::Done { .. } => {}
             },
             EndControl::Stop { .. } => blocked = true,
             EndControl::None => {}
@@ -362,8 +368,14 @@ pub fn decide(
             && driver.reservation != Some(connector)
         {
             let near = to_end < v * v / (2.0 * driver.idm.decel_mps2) + 8.0;
+            let ego_first = match (k, l.end_control, driver.stop) {
+                (0, EndControl::Stop { .. }, StopProgress::Done { arrived_s }) => {
+                    view.ego_has_turn(connector, arrived_s, t_s)
+                }
+                _ => false,
+            };
             if near {
-                if view.junction_free(connector, me) {
+                if !ego_first && view.junction_free(connector, me) {
                     driver.reservation = Some(connector);
                 } else {
                     blocked = true;

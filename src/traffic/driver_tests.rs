@@ -20,6 +20,9 @@ impl TrafficView for View {
     fn crosswalk_busy(&self, _: usize) -> bool {
         false
     }
+    fn ego_has_turn(&self, _: usize, _: f64, _: f64) -> bool {
+        false
+    }
     fn ego_violating(&self) -> bool {
         self.violating
     }

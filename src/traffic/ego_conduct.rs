@@ -6,6 +6,12 @@
 //! The ego's approach is the driving lane nearest its position and heading; it enters the
 //! junction when its front bumper passes the lane's stop line, and the verdict holds until it is
 //! on another lane before that lane's stop line (the junction left behind).
+//!
+//! At an all-way stop the drivers also keep the order of arrival with the ego, as people do:
+//! an ego that stood at its line before a driver reached its own has the turn
+//! ([`EgoConduct::has_turn_before`]), for at most [`EGO_TURN_S`] while it stands and for as
+//! long as it is crossing once it went. Without that, a driver that arrived later started at
+//! the same moment as the ego and both stopped in the junction, each in the other's path.
 
 use crate::town::network::{EndControl, LightState, Network};
 use crate::vehicle::{EgoState, FRONT_BUMPER_M};
@@ -13,6 +19,12 @@ use crate::vehicle::{EgoState, FRONT_BUMPER_M};
 /// Within this distance before the stop line a standstill counts as the stop a sign asks for (m),
 /// as the infraction monitor counts it.
 const STOP_ZONE_M: f64 = 8.0;
+/// A standstill with the front this close to the line is the ego's arrival at an all-way stop
+/// (m): first in its lane, not queued behind a car at the line.
+const AT_LINE_M: f64 = 3.0;
+/// How long after reaching its own line a driver leaves a standing ego the turn it has by
+/// arriving first, before it goes anyway (s).
+pub const EGO_TURN_S: f64 = 5.0;
 
 /// The ego's conduct, tracked at the traffic's decision rate.
 #[derive(Debug, Clone, Default)]
@@ -21,6 +33,8 @@ pub struct EgoConduct {
     approach: Option<usize>,
     /// Whether it stood still within `STOP_ZONE_M` before that lane's stop line.
     stood: bool,
+    /// Since when it has stood with its front within `AT_LINE_M` of that line (s).
+    at_line_since_s: Option<f64>,
     /// Whether its front has passed that lane's stop line.
     entered: bool,
     /// Whether it entered against the signal or sign.
@@ -33,8 +47,38 @@ impl EgoConduct {
         self.violating
     }
 
-    /// Updates the verdict from the ego's state and the lights now.
-    pub fn update(&mut self, net: &Network, ego: &EgoState, lights: &[Vec<LightState>]) {
+    /// Whether a driver that reached its stop line on the way to `connector` at `arrived_s`
+    /// must leave the ego its turn at `t_s`: the ego stood at a line of the same all-way stop
+    /// before that, on an approach whose paths cross `connector`'s, and it is either still
+    /// standing there within [`EGO_TURN_S`] of the driver's arrival or already crossing.
+    pub fn has_turn_before(
+        &self,
+        net: &Network,
+        connector: usize,
+        arrived_s: f64,
+        t_s: f64,
+    ) -> bool {
+        let (Some(approach), Some(since)) = (self.approach, self.at_line_since_s) else {
+            return false;
+        };
+        let (mine, theirs) = (&net.lanes[approach], &net.lanes[connector]);
+        let crossing = mine
+            .successors
+            .iter()
+            .any(|&c| net.lanes[c].conflicts.contains(&connector));
+        if !matches!(mine.end_control, EndControl::Stop { .. })
+            || mine.node != theirs.node
+            || mine.successors.contains(&connector)
+            || !crossing
+            || since > arrived_s
+        {
+            return false;
+        }
+        self.entered || t_s - arrived_s < EGO_TURN_S
+    }
+
+    /// Updates the verdict from the ego's state and the lights at `t_s`.
+    pub fn update(&mut self, net: &Network, ego: &EgoState, lights: &[Vec<LightState>], t_s: f64) {
         let (s, c) = ego.yaw_rad.sin_cos();
         let front = [ego.x_m + c * FRONT_BUMPER_M, ego.y_m + s * FRONT_BUMPER_M];
         let Some((lane, proj)) =
@@ -60,6 +104,9 @@ impl EgoConduct {
         if front_s < line {
             if line - front_s <= STOP_ZONE_M && ego.speed_mps.abs() < 0.1 {
                 self.stood = true;
+                if line - front_s <= AT_LINE_M {
+                    self.at_line_since_s.get_or_insert(t_s);
+                }
             }
             self.entered = false;
             self.violating = false;
@@ -131,6 +178,7 @@ mod tests {
                     &town.network,
                     &ego_on(&town, lane, line, to_line, 8.0),
                     &lights,
+                    0.0,
                 );
                 assert!(!conduct.violating() || to_line < 0.0, "before the line");
             }
@@ -150,17 +198,143 @@ mod tests {
                     &town.network,
                     &ego_on(&town, lane, line, to_line, 5.0),
                     &lights,
+                    0.0,
                 );
             }
             if stops {
-                conduct.update(&town.network, &ego_on(&town, lane, line, 1.0, 0.0), &lights);
+                conduct.update(
+                    &town.network,
+                    &ego_on(&town, lane, line, 1.0, 0.0),
+                    &lights,
+                    0.0,
+                );
             }
             conduct.update(
                 &town.network,
                 &ego_on(&town, lane, line, -1.0, 3.0),
                 &lights,
+                0.0,
             );
             assert_eq!(conduct.violating(), violating, "stopped: {stops}");
         }
+    }
+
+    /// A stop-controlled approach of `town` and, at the same junction, another stop-controlled
+    /// approach with a connector that crosses one of the first one's: (approach, its stop
+    /// line, the other approach, the crossing connector).
+    fn all_way_pair(town: &Town) -> (usize, f64, usize, usize) {
+        let net = &town.network;
+        let stop = |l: &crate::town::network::Lane| {
+            matches!(l.end_control, EndControl::Stop { .. }) && l.stop_line_s_m.is_some()
+        };
+        for a in net
+            .lanes
+            .iter()
+            .filter(|l| stop(l) && l.path.length_m() > 40.0)
+        {
+            for b in net
+                .lanes
+                .iter()
+                .filter(|b| b.id != a.id && b.node == a.node && stop(b))
+            {
+                for &c in &b.successors {
+                    if a.successors
+                        .iter()
+                        .any(|&m| net.lanes[m].conflicts.contains(&c))
+                    {
+                        return (a.id, a.stop_line_s_m.unwrap_or_default(), b.id, c);
+                    }
+                }
+            }
+        }
+        panic!("no all-way stop");
+    }
+
+    #[test]
+    fn an_ego_first_at_an_all_way_stop_has_the_turn_while_it_stands_and_while_it_crosses() {
+        let town = Town::load("suburb").expect("built-in town");
+        let net = &town.network;
+        let (lane, line, _, crossing) = all_way_pair(&town);
+        let lights = lights(&town, LightState::Green);
+        let mut conduct = EgoConduct::default();
+        conduct.update(net, &ego_on(&town, lane, line, 12.0, 6.0), &lights, 8.0);
+        conduct.update(net, &ego_on(&town, lane, line, 1.0, 0.0), &lights, 10.0);
+        assert!(
+            !conduct.has_turn_before(net, crossing, 9.0, 11.0),
+            "the driver was there first"
+        );
+        assert!(conduct.has_turn_before(net, crossing, 12.0, 13.0));
+        assert!(conduct.has_turn_before(net, crossing, 12.0, 12.0 + EGO_TURN_S - 0.1));
+        assert!(
+            !conduct.has_turn_before(net, crossing, 12.0, 12.0 + EGO_TURN_S),
+            "a standing ego has the turn for {EGO_TURN_S} s only"
+        );
+        let own = net.lanes[lane].successors[0];
+        assert!(
+            !conduct.has_turn_before(net, own, 12.0, 13.0),
+            "a driver ahead in the ego's own lane"
+        );
+        conduct.update(net, &ego_on(&town, lane, line, -1.0, 3.0), &lights, 20.0);
+        assert!(
+            conduct.has_turn_before(net, crossing, 12.0, 40.0),
+            "crossing, it keeps the turn"
+        );
+    }
+
+    #[test]
+    fn an_ego_queued_behind_the_line_has_no_turn() {
+        let town = Town::load("suburb").expect("built-in town");
+        let net = &town.network;
+        let (lane, line, _, crossing) = all_way_pair(&town);
+        let lights = lights(&town, LightState::Green);
+        let mut conduct = EgoConduct::default();
+        conduct.update(net, &ego_on(&town, lane, line, 6.0, 0.0), &lights, 10.0);
+        assert!(!conduct.has_turn_before(net, crossing, 12.0, 13.0));
+    }
+
+    /// In the town: a driver that reaches its line of an all-way stop after the ego stood at
+    /// its own waits the ego's turn out, then goes although the ego does not.
+    #[test]
+    fn a_driver_arriving_after_the_ego_leaves_it_the_turn() {
+        use crate::traffic::{Density, Motion, driver::StopProgress, test_rig};
+        use crate::vehicle::Action;
+        let mut rig = test_rig::built_in("suburb", 3);
+        let (lane, line, other, crossing) = all_way_pair(&rig.town);
+        let (at, _) = rig.park_ego(lane, line - 0.5 - FRONT_BUMPER_M);
+        let mut traffic = rig.traffic(Density::Low, 3, at);
+        let len = rig.town.network.lanes[other].path.length_m();
+        let car = test_rig::send_car(&mut traffic, other, (len - 25.0).max(0.0), 6.0);
+        for (i, a) in traffic.actors.iter_mut().enumerate() {
+            match &mut a.motion {
+                Motion::Drive(d) if i == car => d.route.push(crossing),
+                Motion::Drive(_) | Motion::Walk(_) => a.motion = Motion::Inactive,
+                _ => {}
+            }
+        }
+        let mut sim = rig.sim;
+        let (mut arrived, mut entered) = (None, None);
+        while sim.time_s() < 20.0 && entered.is_none() {
+            let ego = sim.ego_state();
+            traffic.step(&mut sim, &ego);
+            sim.step(Action::FULL_BRAKE).expect("physics");
+            let Motion::Drive(d) = &traffic.actors[car].motion else {
+                panic!("the car left the world");
+            };
+            if let StopProgress::Waiting { since_s } = d.stop {
+                arrived.get_or_insert(since_s);
+            }
+            if d.reservation == Some(crossing) {
+                entered = Some(sim.time_s());
+            }
+        }
+        let arrived = arrived.expect("the car stopped at its line");
+        let entered = entered.expect("the car took the junction in the end");
+        // Before, it took the junction 1 s after stopping: at the moment an ego would go.
+        assert!(
+            entered - arrived >= EGO_TURN_S - 0.1,
+            "it took the junction {:.2} s after stopping",
+            entered - arrived
+        );
+        assert!(entered - arrived < EGO_TURN_S + 1.0);
     }
 }

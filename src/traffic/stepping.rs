@@ -177,10 +177,10 @@ impl Traffic {
                 ));
             }
         }
-        self.ego_conduct.update(net, ego, &self.light_states);
+        self.ego_conduct.update(net, ego, &self.light_states, t);
         let mut view = DriveState {
             net,
-            ego_violating: self.ego_conduct.violating(),
+            ego_conduct: &self.ego_conduct,
             light_states: &self.light_states,
             occupied,
             obstacles: &obstacles,
@@ -261,7 +261,7 @@ impl Traffic {
 /// What drivers see of the world during one decision round.
 struct DriveState<'a> {
     net: &'a crate::town::Network,
-    ego_violating: bool,
+    ego_conduct: &'a super::ego_conduct::EgoConduct,
     light_states: &'a [Vec<LightState>],
     occupied: BTreeMap<usize, Vec<usize>>,
     obstacles: &'a [Obstacle],
@@ -272,11 +272,16 @@ struct DriveState<'a> {
 
 impl TrafficView for DriveState<'_> {
     fn ego_violating(&self) -> bool {
-        self.ego_violating
+        self.ego_conduct.violating()
     }
 
     fn crosswalk_busy(&self, crosswalk: usize) -> bool {
         self.busy_crosswalks.contains(&crosswalk)
+    }
+
+    fn ego_has_turn(&self, connector: usize, arrived_s: f64, t_s: f64) -> bool {
+        self.ego_conduct
+            .has_turn_before(self.net, connector, arrived_s, t_s)
     }
 
     fn light(&self, signal: usize, approach: usize) -> LightState {

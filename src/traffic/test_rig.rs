@@ -1,5 +1,5 @@
-//! What the traffic's tests share: the built-in arterial town with a low-density actor pool, a
-//! simulation of it, and the ego parked on a lane.
+//! What the traffic's tests share: a built-in town (the arterial one mostly) with a low-density
+//! actor pool, a simulation of it, and the ego parked on a lane.
 
 use std::sync::Arc;
 
@@ -18,7 +18,12 @@ pub(super) struct Rig {
 
 /// The arterial town at low density, compiled with `seed`.
 pub(super) fn arterial(seed: u64) -> Rig {
-    let town = Arc::new(Town::load("arterial").expect("built-in town"));
+    built_in("arterial", seed)
+}
+
+/// The built-in town `name` at low density, compiled with `seed`.
+pub(super) fn built_in(name: &str, seed: u64) -> Rig {
+    let town = Arc::new(Town::load(name).expect("built-in town"));
     let pool = Density::Low.pool(&town);
     let model = town
         .compile(&Atmosphere::default(), pool, seed)
