@@ -234,8 +234,8 @@ pub trait TrafficView {
     fn crosswalk_busy(&self, crosswalk: usize) -> bool;
     /// Whether the ego is in a junction it entered against the signal or a stop sign.
     fn ego_violating(&self) -> bool;
-    /// Whether a driver that stopped at `arrived_s` before the all-way stop `connector` crosses
-    /// must leave the ego its turn at `t_s` (`ego_conduct::EgoConduct::has_turn_before`).
+    /// Whether a driver that stopped at its all-way stop line at `arrived_s`, about to take
+    /// `connector`, must leave the ego its turn at `t_s` (`EgoConduct::has_turn_before`).
     fn ego_has_turn(&self, connector: usize, arrived_s: f64, t_s: f64) -> bool;
 }
 
@@ -368,13 +368,13 @@ pub fn decide(
             && driver.reservation != Some(connector)
         {
             let near = to_end < v * v / (2.0 * driver.idm.decel_mps2) + 8.0;
-            let ego_first = match (k, l.end_control, driver.stop) {
-                (0, EndControl::Stop { .. }, StopProgress::Done { arrived_s }) => {
-                    view.ego_has_turn(connector, arrived_s, t_s)
-                }
-                _ => false,
-            };
             if near {
+                let ego_first = match (k, l.end_control, driver.stop) {
+                    (0, EndControl::Stop { .. }, StopProgress::Done { arrived_s }) => {
+                        view.ego_has_turn(connector, arrived_s, t_s)
+                    }
+                    _ => false,
+                };
                 if !ego_first && view.junction_free(connector, me) {
                     driver.reservation = Some(connector);
                 } else {
