@@ -62,19 +62,17 @@ impl EgoConduct {
             return false;
         };
         let (mine, theirs) = (&net.lanes[approach], &net.lanes[connector]);
-        let crossing = mine
-            .successors
-            .iter()
-            .any(|&c| net.lanes[c].conflicts.contains(&connector));
-        if !matches!(mine.end_control, EndControl::Stop { .. })
-            || mine.node != theirs.node
-            || mine.successors.contains(&connector)
-            || !crossing
-            || since > arrived_s
-        {
-            return false;
-        }
-        self.entered || t_s - arrived_s < EGO_TURN_S
+        let same_stop = matches!(mine.end_control, EndControl::Stop { .. })
+            && mine.node == theirs.node
+            && !mine.successors.contains(&connector);
+        // The cheap checks first: the conflict lists are searched only at the same stop.
+        same_stop
+            && since <= arrived_s
+            && (self.entered || t_s - arrived_s < EGO_TURN_S)
+            && mine
+                .successors
+                .iter()
+                .any(|&c| net.lanes[c].conflicts.contains(&connector))
     }
 
     /// Updates the verdict from the ego's state and the lights at `t_s`.
