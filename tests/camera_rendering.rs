@@ -158,3 +158,55 @@ fn bad_requests_are_errors() {
         "{err}"
     );
 }
+
+/// Several episodes render at once in one process (the test harness's threads, a suite's
+/// workers): renderers opened, used and closed on many threads at the same time give the
+/// same pixels as one alone, and never crash the process.
+#[test]
+fn renderers_on_many_threads_at_once_agree_and_do_not_crash() {
+    const THREADS: usize = 4;
+    const ROUNDS: usize = 6;
+    let config = RenderConfig {
+        width: 96,
+        height: 72,
+        preset: RenderPreset::Fast,
+    };
+    let alone = {
+        let mut sim = sim_before_pedestrian();
+        let front = sim.ego().cameras[1];
+        let mut renderer = CameraRenderer::new(sim.model(), config).expect("EGL context");
+        renderer
+            .render(sim.data_mut(), front, Passes::ALL)
+            .expect("renders")
+    };
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..THREADS)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut sim = sim_before_pedestrian();
+                    let front = sim.ego().cameras[1];
+                    (0..ROUNDS)
+                        .map(|_| {
+                            let mut renderer =
+                                CameraRenderer::new(sim.model(), config).expect("EGL context");
+                            let frame = renderer
+                                .render(sim.data_mut(), front, Passes::ALL)
+                                .expect("renders");
+                            (
+                                frame.rgb == alone.rgb,
+                                frame.segmentation == alone.segmentation,
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for worker in workers {
+            let rounds = worker.join().expect("the rendering thread ends");
+            assert!(
+                rounds.iter().all(|&(rgb, seg)| rgb && seg),
+                "frames differ from the one rendered alone: {rounds:?}"
+            );
+        }
+    });
+}

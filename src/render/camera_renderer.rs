@@ -5,11 +5,13 @@
 //! each pixel's scene-geom index + 1 in its colour; the scene geom names the model geom, and
 //! the [`ObjectTable`] names its object and class.
 
+use std::mem::ManuallyDrop;
+
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
 
 use super::RenderError;
-use super::egl_context::HeadlessGl;
+use super::egl_context::{self, HeadlessGl};
 use super::frustum::{Culled, cull_scene};
 use super::objects::ObjectTable;
 use super::preset::RenderConfig;
@@ -57,11 +59,12 @@ pub struct CameraFrame {
     pub segmentation: Vec<i32>,
 }
 
-/// The offscreen renderer. Field order matters: the MuJoCo objects drop before the GL
-/// context, while it is still current.
+/// The offscreen renderer. MuJoCo's GL objects are freed in `drop` with their own context
+/// made current (another renderer's may be current on this thread), before the GL context
+/// itself goes (field order).
 pub struct CameraRenderer {
     scene: MjvScene,
-    context: MjrContext,
+    context: ManuallyDrop<MjrContext>,
     gl: HeadlessGl,
     option: MjvOption,
     config: RenderConfig,
@@ -82,6 +85,18 @@ impl std::fmt::Debug for CameraRenderer {
             .field("config", &self.config)
             .field("device", &self.gl.device())
             .finish_non_exhaustive()
+    }
+}
+
+impl Drop for CameraRenderer {
+    fn drop(&mut self) {
+        let _one = egl_context::one_at_a_time();
+        match self.gl.make_current() {
+            // SAFETY: dropped once, here, with its own GL context current.
+            Ok(()) => unsafe { ManuallyDrop::drop(&mut self.context) },
+            // Freeing GL objects with no context current would crash: leak them instead.
+            Err(e) => log::warn!("leaking the renderer's GL objects: {e}"),
+        }
     }
 }
 
@@ -113,9 +128,12 @@ impl CameraRenderer {
             }
         }
         let gl = HeadlessGl::open()?;
-        // SAFETY: `gl` was just made current on this thread and outlives `context` (field
-        // order), so the context is created and dropped with a current GL context.
-        let mut context = unsafe { MjrContext::new(&render_model) };
+        let mut context = {
+            let _one = egl_context::one_at_a_time();
+            // SAFETY: `gl` was just made current on this thread and outlives `context` (field
+            // order); `drop` frees it with `gl` current.
+            unsafe { MjrContext::new(&render_model) }
+        };
         context.offscreen();
         let mut scene = MjvScene::new(&render_model, render_model.ngeom() as usize + 100);
         // SAFETY: only render flags are written, indices in range.
@@ -138,7 +156,7 @@ impl CameraRenderer {
         let pixels = (config.width * config.height) as usize;
         Ok(Self {
             scene,
-            context,
+            context: ManuallyDrop::new(context),
             gl,
             option,
             config,

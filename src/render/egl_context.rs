@@ -3,10 +3,18 @@
 //! 1×1 pbuffer; MuJoCo renders into its own offscreen framebuffer either way.
 //!
 //! The context is `!Send`: it and every MuJoCo rendering object made while it is current
-//! live on one thread.
+//! live on one thread. Renderers on many threads at once (the test harness's threads, a
+//! suite's workers, a dataset build) share one EGL display, opened on first use and kept for
+//! the life of the process, and make and free their contexts one at a time
+//! (`one_at_a_time`); only drawing runs in parallel. Opening and closing contexts on
+//! several threads at once against one display crashed Mesa's software driver (a SIGSEGV in
+//! `swrast_dri.so`) once in a few hundred episodes.
 
+use std::mem::ManuallyDrop;
 use std::num::NonZeroU32;
+use std::sync::{Mutex, MutexGuard, OnceLock};
 
+use glutin::api::egl::config::Config;
 use glutin::api::egl::context::PossiblyCurrentContext;
 use glutin::api::egl::device::Device;
 use glutin::api::egl::display::Display;
@@ -18,83 +26,148 @@ use glutin::surface::{PbufferSurface, SurfaceAttributesBuilder};
 
 use super::RenderError;
 
+/// Held while a GL context, or MuJoCo's objects in one, are made or freed: one thread at a
+/// time in the whole process.
+pub(super) fn one_at_a_time() -> MutexGuard<'static, ()> {
+    static LIFECYCLE: Mutex<()> = Mutex::new(());
+    // A panic while held poisons nothing that the lock protects (it guards no data).
+    LIFECYCLE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// The process's EGL display and the config its contexts use.
+#[derive(Debug)]
+struct SharedDisplay {
+    display: Display,
+    config: Config,
+    name: String,
+}
+
+/// The display, found on first use; an error here is kept too (EGL does not appear later).
+fn shared_display() -> Result<&'static SharedDisplay, RenderError> {
+    static SHARED: OnceLock<Result<SharedDisplay, String>> = OnceLock::new();
+    SHARED
+        .get_or_init(find_display)
+        .as_ref()
+        .map_err(|detail| RenderError::NoEgl {
+            detail: detail.clone(),
+        })
+}
+
+/// The first EGL device whose display gives a config and a context.
+fn find_display() -> Result<SharedDisplay, String> {
+    let devices = Device::query_devices().map_err(|e| {
+        format!(
+            "EGL device enumeration failed ({e}); install Mesa's EGL (libegl1 libegl-mesa0 libgl1-mesa-dri) or an NVIDIA driver with EGL"
+        )
+    })?;
+    let mut tried = Vec::new();
+    for device in devices {
+        let name = describe(&device);
+        match display_on(&device) {
+            Ok((display, config)) => {
+                let shared = SharedDisplay {
+                    display,
+                    config,
+                    name,
+                };
+                // A device that gives a display but no context is no use: try the next.
+                match context_on(&shared) {
+                    Ok((trial, _surface, _)) => {
+                        if let Err(e) = trial.make_not_current_in_place() {
+                            log::warn!("releasing the trial GL context: {e}");
+                        }
+                        return Ok(shared);
+                    }
+                    Err(e) => tried.push(format!("{}: {e}", shared.name)),
+                }
+            }
+            Err(e) => tried.push(format!("{name}: {e}")),
+        }
+    }
+    Err(if tried.is_empty() {
+        "no EGL device found; install Mesa's EGL (libegl1 libegl-mesa0 libgl1-mesa-dri)".into()
+    } else {
+        format!("no EGL device opened a context: {}", tried.join("; "))
+    })
+}
+
+fn display_on(device: &Device) -> Result<(Display, Config), glutin::error::Error> {
+    // SAFETY: the device comes from `query_devices`; no raw display handle is passed.
+    let display = unsafe { Display::with_device(device, None)? };
+    let template = ConfigTemplateBuilder::new()
+        .with_surface_type(ConfigSurfaceTypes::PBUFFER)
+        .with_alpha_size(0)
+        .with_depth_size(24)
+        .with_stencil_size(8)
+        .build();
+    // SAFETY: the display is valid and the template asks for ordinary attributes.
+    let config = unsafe { display.find_configs(template)? }.next().ok_or(
+        glutin::error::ErrorKind::NotSupported("no pbuffer-capable EGL config"),
+    )?;
+    Ok((display, config))
+}
+
+/// A new context on the shared display, current on this thread, with its pbuffer where
+/// the driver cannot go surfaceless, and how a log line names it.
+fn context_on(
+    shared: &SharedDisplay,
+) -> Result<
+    (
+        PossiblyCurrentContext,
+        Option<Surface<PbufferSurface>>,
+        String,
+    ),
+    glutin::error::Error,
+> {
+    let (display, config) = (&shared.display, &shared.config);
+    let attrs = ContextAttributesBuilder::new()
+        .with_profile(GlProfile::Compatibility)
+        .with_context_api(ContextApi::OpenGl(Some(Version::new(2, 0))))
+        .build(None);
+    // Surfaceless first: no default framebuffer is needed.
+    // SAFETY: display and config are valid and belong together.
+    let context = unsafe { display.create_context(config, &attrs)? };
+    if let Ok(context) = context.make_current_surfaceless() {
+        return Ok((context, None, format!("{} (surfaceless)", shared.name)));
+    }
+    // SAFETY: as above.
+    let context = unsafe { display.create_context(config, &attrs)? };
+    let one = NonZeroU32::MIN;
+    let surface_attrs = SurfaceAttributesBuilder::<PbufferSurface>::new().build(one, one);
+    // SAFETY: display and config are valid; the size is non-zero.
+    let surface = unsafe { display.create_pbuffer_surface(config, &surface_attrs)? };
+    let context = context.make_current(&surface)?;
+    Ok((context, Some(surface), format!("{} (pbuffer)", shared.name)))
+}
+
 /// A current-able headless GL context.
 #[derive(Debug)]
 pub struct HeadlessGl {
-    context: PossiblyCurrentContext,
-    surface: Option<Surface<PbufferSurface>>,
+    /// Released and destroyed in `drop`, under `one_at_a_time`.
+    context: ManuallyDrop<PossiblyCurrentContext>,
+    surface: ManuallyDrop<Option<Surface<PbufferSurface>>>,
     device: String,
 }
 
 impl HeadlessGl {
-    /// Opens a context on the first EGL device that gives one.
+    /// Opens a context on the process's EGL display (the first EGL device that gives one),
+    /// current on this thread.
     ///
     /// # Errors
     /// [`RenderError::NoEgl`] when EGL is missing or no device opens a context, with what each
     /// device answered.
     pub fn open() -> Result<Self, RenderError> {
-        let devices = Device::query_devices().map_err(|e| RenderError::NoEgl {
-            detail: format!(
-                "EGL device enumeration failed ({e}); install Mesa's EGL (libegl1 libegl-mesa0 libgl1-mesa-dri) or an NVIDIA driver with EGL"
-            ),
+        let _one = one_at_a_time();
+        let shared = shared_display()?;
+        let (context, surface, device) = context_on(shared).map_err(|e| RenderError::NoEgl {
+            detail: format!("{}: {e}", shared.name),
         })?;
-        let mut tried = Vec::new();
-        for device in devices {
-            let name = describe(&device);
-            match Self::on_device(&device, &name) {
-                Ok(gl) => return Ok(gl),
-                Err(e) => tried.push(format!("{name}: {e}")),
-            }
-        }
-        Err(RenderError::NoEgl {
-            detail: if tried.is_empty() {
-                "no EGL device found; install Mesa's EGL (libegl1 libegl-mesa0 libgl1-mesa-dri)"
-                    .into()
-            } else {
-                format!("no EGL device opened a context: {}", tried.join("; "))
-            },
-        })
-    }
-
-    fn on_device(device: &Device, name: &str) -> Result<Self, glutin::error::Error> {
-        // SAFETY: the device comes from `query_devices`; no raw display handle is passed.
-        let display = unsafe { Display::with_device(device, None)? };
-        let attrs = ContextAttributesBuilder::new()
-            .with_profile(GlProfile::Compatibility)
-            .with_context_api(ContextApi::OpenGl(Some(Version::new(2, 0))))
-            .build(None);
-        let template = ConfigTemplateBuilder::new()
-            .with_surface_type(ConfigSurfaceTypes::PBUFFER)
-            .with_alpha_size(0)
-            .with_depth_size(24)
-            .with_stencil_size(8)
-            .build();
-        // SAFETY: the display is valid and the template asks for ordinary attributes.
-        let config = unsafe { display.find_configs(template)? }.next().ok_or(
-            glutin::error::ErrorKind::NotSupported("no pbuffer-capable EGL config"),
-        )?;
-
-        // Surfaceless first: no default framebuffer is needed.
-        // SAFETY: display and config are valid and belong together.
-        let context = unsafe { display.create_context(&config, &attrs)? };
-        if let Ok(context) = context.make_current_surfaceless() {
-            return Ok(Self {
-                context,
-                surface: None,
-                device: format!("{name} (surfaceless)"),
-            });
-        }
-        // SAFETY: as above.
-        let context = unsafe { display.create_context(&config, &attrs)? };
-        let one = NonZeroU32::MIN;
-        let surface_attrs = SurfaceAttributesBuilder::<PbufferSurface>::new().build(one, one);
-        // SAFETY: display and config are valid; the size is non-zero.
-        let surface = unsafe { display.create_pbuffer_surface(&config, &surface_attrs)? };
-        let context = context.make_current(&surface)?;
         Ok(Self {
-            context,
-            surface: Some(surface),
-            device: format!("{name} (pbuffer)"),
+            context: ManuallyDrop::new(context),
+            surface: ManuallyDrop::new(surface),
+            device,
         })
     }
 
@@ -103,7 +176,7 @@ impl HeadlessGl {
     /// # Errors
     /// [`RenderError::Context`] when EGL refuses.
     pub fn make_current(&self) -> Result<(), RenderError> {
-        let result = match &self.surface {
+        let result = match &*self.surface {
             Some(surface) => self.context.make_current(surface),
             None => self.context.make_current_surfaceless(),
         };
@@ -115,6 +188,21 @@ impl HeadlessGl {
     /// Which device the context is on.
     pub fn device(&self) -> &str {
         &self.device
+    }
+}
+
+impl Drop for HeadlessGl {
+    fn drop(&mut self) {
+        let _one = one_at_a_time();
+        // Not current anywhere when destroyed, so EGL frees it now, not at this thread's end.
+        if let Err(e) = self.context.make_not_current_in_place() {
+            log::warn!("releasing the GL context: {e}");
+        }
+        // SAFETY: each field is dropped once, here, and never used again.
+        unsafe {
+            ManuallyDrop::drop(&mut self.context);
+            ManuallyDrop::drop(&mut self.surface);
+        }
     }
 }
 
