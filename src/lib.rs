@@ -30,10 +30,12 @@
 //! | 9 | [`mod@bench`] | physics and rendering throughput |
 //! | 9 | [`dataset`] | DriveLM-Deficit-style clips: the expert's drive, DriveLM-CARLA, exports |
 //! | 10 | [`vlm_eval`] | the hazard-inference benchmark: three questions per clip, accuracy, cost |
+//! | 10 | [`cli`] | the command-line flags that describe an episode, shared by `rco` and the Python extension |
 //! | 10 | [`suite`] | `rco suite`: suite files, episodes, resumable sharded runs, the paper's tables, Slurm |
 
 pub mod agent;
 pub mod bench;
+pub mod cli;
 pub mod closed_loop;
 pub mod control;
 pub mod dataset;

@@ -3,57 +3,13 @@
 //! and running scores are what the docs say, and an episode driven from Python ends in the same state (the same digest) as
 //! the same actions driven through the library's closed loop.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod support;
+
+use std::path::Path;
 
 use rco::agent::python::PythonAgentSpec;
 use rco::closed_loop::{RunConfig, run};
-use serde_json::Value;
-
-/// The test venv's Python with gymnasium (`scripts/provision-python`); none outside CI when
-/// it is not there.
-fn python_with_gymnasium() -> Option<PathBuf> {
-    let p = std::env::var_os("RCO_PYTHON").map_or_else(
-        || {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/.cache/pyenv/bin/python"
-            ))
-        },
-        PathBuf::from,
-    );
-    let ok = Command::new(&p)
-        .args(["-c", "import gymnasium, numpy"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "no Python with gymnasium under CI: run scripts/test"
-        );
-        eprintln!("skipped: no Python with gymnasium");
-        return None;
-    }
-    Some(p)
-}
-
-fn python_script(py: &Path, code: &str) -> Value {
-    let repo = env!("CARGO_MANIFEST_DIR");
-    let out = Command::new(py)
-        .arg("-c")
-        .arg(code)
-        .env("PYTHONPATH", Path::new(repo).join("python"))
-        .env("RCO_BIN", env!("CARGO_BIN_EXE_rco"))
-        .output()
-        .expect("python runs");
-    assert!(
-        out.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    serde_json::from_str(stdout.lines().last().unwrap_or("")).expect("the script prints JSON")
-}
+use support::python::{python_script, python_with_gymnasium};
 
 /// Steps of constant action the episode takes before `close()`.
 const STEPS: usize = 60;

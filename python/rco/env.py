@@ -1,8 +1,10 @@
 """`rco.Env`: a Gymnasium environment whose episodes are rco's closed loop.
 
-Each `reset` starts `rco gym-serve` with the environment's settings (route, deficit, seed,
-LLM-RCO on or off, camera size, any further `rco run` flags); each `step` sends one control
-tick's action and reads the next observation. The reward is the change of the leaderboard's
+Each `reset` starts an episode with the environment's settings (route, deficit, seed, LLM-RCO
+on or off, camera size, any further `rco run` flags): in this process through the PyO3
+extension `rco._native` when it is built (`pip install .`), else in an `rco gym-serve`
+subprocess (`backend=` chooses); each `step` sends one control tick's action and reads the
+next observation. The reward is the change of the leaderboard's
 driving score (route completion × infraction penalty, 0..100), so an episode's return is its
 DS; `terminated` follows the leaderboard's end of a route (completed, blocked, off route,
 crashed), `truncated` a time limit or `close()`; `info` carries the running scores and the
@@ -19,6 +21,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+
+from .episode_pipe import BACKENDS, InProcess, Subprocess, load_native
 
 CAMERAS = ("rgb_left", "rgb_front", "rgb_right")
 TRUNCATING = {"timeout", "system_timeout", "interrupted"}
@@ -54,9 +58,16 @@ class Env(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, route="downtown_05", deficit="none", seed=0, rco="off", width=320,
-                 height=240, privileged=False, extra_args=(), binary=None):
+                 height=240, privileged=False, extra_args=(), binary=None, backend="auto"):
         super().__init__()
-        self.binary = find_binary(binary)
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, not {backend!r}")
+        self._native = load_native() if backend in ("auto", "native") else None
+        if backend == "native" and self._native is None:
+            raise ImportError("rco._native is not built: `pip install .` in the repository "
+                              "(or backend='process' with the rco binary)")
+        self.binary = None if self._native is not None else find_binary(binary)
+        self.backend = "native" if self._native is not None else "process"
         self.route, self.deficit, self.rco = route, deficit, rco
         self.width, self.height = int(width), int(height)
         self.extra_args = list(extra_args)
@@ -92,18 +103,19 @@ class Env(gym.Env):
 
     # -- the pipe -----------------------------------------------------------------------
     def _start(self):
-        args = [self.binary, "gym-serve", "--route", self.route, "--seed", str(self._seed),
-                "--deficit", self.deficit, "--rco", self.rco, "--width", str(self.width),
-                "--height", str(self.height),
-                *(["--privileged-sensors"] if self.privileged else []), *self.extra_args]
-        self._proc = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        flags = ["--route", self.route, "--seed", str(self._seed), "--deficit", self.deficit,
+                 "--rco", self.rco, "--width", str(self.width), "--height", str(self.height),
+                 *(["--privileged-sensors"] if self.privileged else []), *self.extra_args]
+        if self._native is not None:
+            self._proc = InProcess(self._native, flags)
+        else:
+            self._proc = Subprocess(self.binary, flags)
 
     def _read(self):
         line = self._proc.stdout.readline()
         if not line:
             code = self._proc.wait()
-            raise RuntimeError(f"rco gym-serve ended without a result (exit status {code}); "
-                               "its stderr says why")
+            raise RuntimeError(self._proc.why(code))
         msg = json.loads(line)
         blobs = [self._read_exact(n) for n in msg.get("blobs", [])]
         return msg, blobs
@@ -111,7 +123,7 @@ class Env(gym.Env):
     def _read_exact(self, n):
         data = self._proc.stdout.read(n)
         if data is None or len(data) != n:
-            raise RuntimeError("rco gym-serve closed the pipe inside a frame")
+            raise RuntimeError("the episode closed the pipe inside a frame")
         return data
 
     def _send(self, obj):
@@ -157,7 +169,7 @@ class Env(gym.Env):
         self._start()
         msg, blobs = self._read()
         if msg.get("op") != "obs":
-            raise RuntimeError(f"rco gym-serve ended before the first observation: {msg}")
+            raise RuntimeError(f"the episode ended before the first observation: {msg}")
         self._last_obs = self._observation(msg, blobs)
         self._last_ds = float(msg["driving_score"])
         info = self._info(msg)
@@ -193,7 +205,7 @@ class Env(gym.Env):
 
     def _stop(self):
         """Ends a running episode (scored as interrupted; its result in `last_result`) and
-        its process."""
+        its process or thread."""
         if self._proc is None:
             return
         proc = self._proc
@@ -207,8 +219,7 @@ class Env(gym.Env):
                     self.last_result = msg["result"]
                     break
             proc.wait(timeout=30)
-        except (OSError, ValueError, RuntimeError, subprocess.TimeoutExpired):
+        except (OSError, ValueError, RuntimeError, subprocess.TimeoutExpired, TimeoutError):
             proc.kill()
-            proc.wait()
         finally:
             self._proc = None

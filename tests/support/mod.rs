@@ -3,6 +3,7 @@
 pub mod episodes;
 pub mod fake_llm;
 pub mod files;
+pub mod python;
 #[cfg(feature = "record")]
 pub mod rrd;
 pub mod schema_random;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use rco::closed_loop::{RunConfig, bench_report};
 
-use crate::args::{RcoArgs, RenderArgs};
+use rco::cli::{RcoArgs, RenderArgs};
 
 #[derive(clap::Args, Debug)]
 pub struct BenchLoopArgs {

@@ -11,7 +11,7 @@ use rco::dataset::drivelm::CarlaCamera;
 use rco::dataset::{BuildConfig, DrivelmConfig};
 use rco::route::BUILTIN_ROUTES;
 
-use crate::args::RenderArgs;
+use rco::cli::RenderArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct DatasetArgs {

@@ -9,7 +9,7 @@ use rco::kinds::atmosphere::{Atmosphere, Daylight, Weather};
 use rco::sim::Simulation;
 use rco::stage::test_track;
 
-use crate::args::RenderArgs;
+use rco::cli::RenderArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct RenderCommandArgs {

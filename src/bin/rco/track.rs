@@ -7,7 +7,7 @@ use anyhow::Context as _;
 
 use rco::stage::test_track;
 
-use crate::args::RenderArgs;
+use rco::cli::RenderArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct TrackArgs {
