@@ -1,8 +1,8 @@
 //! The PyO3 extension `rco._native` (python/native/): `rco.Env` with the closed loop inside the
 //! Python process passes Gymnasium's `check_env`, ends in the same state (the same digest and
 //! result) as the same actions through an `rco gym-serve` subprocess, runs two episodes at
-//! once in one process, and turns bad flags and bad routes into Python exceptions, not
-//! crashes. The library is the one `cargo test` built from the same source as its
+//! once in one process, turns bad flags and bad routes into Python exceptions, not crashes,
+//! and lets a process with an episode still open exit cleanly. The library is the one `cargo test` built from the same source as its
 //! `rco_native` example, loaded through `RCO_NATIVE_LIB`. With `RCO_WHEEL_TEST=1`, the wheel itself
 //! is built by maturin (`pip wheel .`), checked to be abi3, installed and run.
 
@@ -83,7 +83,7 @@ print(json.dumps({"native": a, "process": b, "backend": native.backend,
 }
 
 #[test]
-fn bad_flags_and_routes_are_python_exceptions() {
+fn bad_flags_and_routes_are_python_exceptions_and_an_open_episode_ends_at_exit() {
     let (Some(py), Some(lib)) = (python_with_gymnasium(), built_extension()) else {
         return;
     };
@@ -100,6 +100,11 @@ def error(**kw):
         return [type(e).__name__, str(e)]
     return None
 
+# Left running at exit: stopped by the package's atexit hook, and the process exits cleanly.
+left = rco.Env(backend="native")
+left.reset(seed=0)
+for i in range(3):
+    left.step([0.5, 0.0, 0.0])
 print(json.dumps({"flag": error(extra_args=["--no-such-flag"]),
                   "route": error(route="no_such_route"),
                   "seed": error(extra_args=["--miss-probability", "2"])}))

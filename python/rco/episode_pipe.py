@@ -4,12 +4,24 @@ pair of byte streams, parse the same flags with the same code and run the same c
 `Env` reads `stdout` and writes `stdin` the same way for either.
 """
 
+import atexit
 import importlib.machinery
 import importlib.util
 import os
 import subprocess
+import weakref
 
 BACKENDS = ("auto", "native", "process")
+
+# In-process episodes still running: stopped before the interpreter exits, so that no
+# episode thread is rendering while the process tears its libraries down.
+_RUNNING = weakref.WeakSet()
+
+
+@atexit.register
+def _stop_running_episodes():
+    for episode in list(_RUNNING):
+        episode.kill()
 
 
 def load_native():
@@ -40,11 +52,13 @@ class InProcess:
         self.stdout = os.fdopen(observations, "rb")
         self.stdin = os.fdopen(actions, "wb")
         self.failure = None
+        _RUNNING.add(self)
 
     def wait(self, timeout=None):
         """Waits for the episode's thread; 0 when it ran, 1 when it could not (`failure`
         says why)."""
         self.failure = self._episode.join(timeout)
+        _RUNNING.discard(self)
         for f in (self.stdin, self.stdout):
             try:
                 f.close()
@@ -63,6 +77,7 @@ class InProcess:
             self.failure = self._episode.join(30.0)
         except TimeoutError:
             self.failure = "the episode did not stop within 30 s of its pipes closing"
+        _RUNNING.discard(self)
 
     def why(self, code):
         return self.failure or f"the episode ended without a result (status {code})"
