@@ -18,6 +18,12 @@ pub struct BenchLoopArgs {
     /// Simulated seconds.
     #[arg(long, default_value_t = 20.0)]
     seconds: f64,
+    /// Traffic density (default: the route's), for the cost of traffic.
+    #[arg(long, value_enum)]
+    density: Option<rco::traffic::Density>,
+    /// Seed of the traffic.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
     /// Class masked out of the frames (LLM-RCO engages only under a deficit).
     #[arg(long, value_enum, default_value_t = rco::deficit::DeficitClass::None)]
     deficit: rco::deficit::DeficitClass,
@@ -43,6 +49,8 @@ pub fn bench_loop(args: BenchLoopArgs) -> anyhow::Result<()> {
             ..Default::default()
         },
         render: args.render.config(),
+        density: args.density,
+        seed: args.seed,
         max_game_s: Some(args.seconds),
         rco: args.rco.setup()?,
         record: rco::record::RecordConfig {
