@@ -44,8 +44,6 @@ def load_native():
 class InProcess:
     """The episode on a thread of this process, over two pipes."""
 
-    name = "native"
-
     def __init__(self, native, flags):
         self._episode = native.serve(list(flags))
         observations, actions = self._episode.take_fds()
@@ -57,27 +55,26 @@ class InProcess:
     def wait(self, timeout=None):
         """Waits for the episode's thread; 0 when it ran, 1 when it could not (`failure`
         says why)."""
-        self.failure = self._episode.join(timeout)
+        self.failure = self._episode.join(timeout) or self.failure
         _RUNNING.discard(self)
-        for f in (self.stdin, self.stdout):
-            try:
-                f.close()
-            except OSError:
-                pass
+        self._close_pipes()
         return 0 if self.failure is None else 1
 
     def kill(self):
         """Closes both pipes: the episode stops after its tick (a thread cannot be killed)."""
+        self._close_pipes()
+        try:
+            self.wait(30.0)
+        except TimeoutError:
+            self.failure = "the episode did not stop within 30 s of its pipes closing"
+            _RUNNING.discard(self)
+
+    def _close_pipes(self):
         for f in (self.stdin, self.stdout):
             try:
                 f.close()
             except OSError:
                 pass
-        try:
-            self.failure = self._episode.join(30.0)
-        except TimeoutError:
-            self.failure = "the episode did not stop within 30 s of its pipes closing"
-        _RUNNING.discard(self)
 
     def why(self, code):
         return self.failure or f"the episode ended without a result (status {code})"
@@ -85,8 +82,6 @@ class InProcess:
 
 class Subprocess:
     """The episode in an `rco gym-serve` subprocess."""
-
-    name = "process"
 
     def __init__(self, binary, flags):
         self._proc = subprocess.Popen([binary, "gym-serve", *flags], stdin=subprocess.PIPE,

@@ -77,11 +77,6 @@ impl Episode {
             Err(panic) => Some(format!("the episode panicked: {}", panic_text(&*panic))),
         })
     }
-
-    /// Whether the episode's thread has ended.
-    fn finished(&self) -> bool {
-        self.thread.as_ref().is_none_or(JoinHandle::is_finished)
-    }
 }
 
 impl Drop for Episode {
