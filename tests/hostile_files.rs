@@ -227,6 +227,10 @@ fn route_file(lane_points: Vec<[[f64; 2]; 2]>) -> impl Strategy<Value = String> 
             "red_light",
             "stop_cross_traffic",
             "slow_lead_vehicle",
+            "red_light_runner",
+            "pedestrian_at_turn",
+            "parking_cut_in",
+            "hard_braking_lead",
         ]),
         number(0.0, 600.0),
     );

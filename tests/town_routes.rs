@@ -121,6 +121,39 @@ fn unknown_keys_and_misplaced_scenarios_are_errors() {
 }
 
 #[test]
+fn the_meeting_scenarios_are_refused_where_their_route_cannot_stage_them() {
+    let town = Town::load("downtown").expect("loads");
+    // East along the bottom row, straight through a T-junction: no crossing road, no turn.
+    let straight = "[[waypoints]]\nat = [15, -5.25]\n[[waypoints]]\nat = [195, -5.25]\ncommand = \"straight\"\n";
+    for (kind, at_m, says) in [
+        (
+            "red_light_runner",
+            20.0,
+            "crossing road runs straight across",
+        ),
+        ("pedestrian_at_turn", 20.0, "turns left or right"),
+        ("parking_cut_in", 115.0, "must be on a road"),
+        ("hard_braking_lead", 150.0, "60 m of route after it"),
+    ] {
+        let text = route_text(&format!(
+            "{straight}[[scenarios]]\nkind = \"{kind}\"\nat_m = {at_m}\n"
+        ));
+        let err = Route::from_text("r.toml", &text, &town).unwrap_err();
+        assert!(
+            err.to_string().contains(says) && err.to_string().contains(kind),
+            "{kind}: {err}"
+        );
+    }
+    // The same kinds where the route can stage them load.
+    let fixture = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/scenario_kinds/downtown_kinds.toml"
+    );
+    let (route, _) = Route::load(fixture).expect("the fixture loads");
+    assert_eq!(route.spec.scenarios.len(), 4);
+}
+
+#[test]
 fn broken_town_files_are_errors() {
     let err = Town::from_text("t.toml", "name = \"t\"\nbogus = 1\n").unwrap_err();
     assert!(

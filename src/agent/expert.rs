@@ -2,7 +2,8 @@
 //! signs) and drives the route at the speed limit with IDM-like stopping profiles and per-hazard
 //! gaps: stop sign 2.0 m, red light 6.0 m, pedestrian 4.0 m, bicycle 4.0 m, vehicle 4.0 m. It
 //! waits at stop signs, and before turning left or entering an unsignalised junction it waits
-//! until no moving vehicle is near.
+//! until no moving vehicle is near; before any junction it holds for cross traffic that will
+//! not stop for its light or sign (`expert_forecast`).
 
 use serde::Serialize;
 
@@ -200,6 +201,24 @@ impl Agent for Expert {
             // The route's approach has priority where it has no control (the others have stop
             // signs); only a left turn yields to oncoming traffic.
             let must_yield = j.turn == Turn::Left;
+            // Cross traffic that will not stop for its light or sign: hold before the junction.
+            if entry > 0.5
+                && let Some(a) = super::expert_forecast::runs_into(&world.actors, &ego, nav, j)
+            {
+                consider(
+                    entry + 2.0,
+                    2.0,
+                    (
+                        format!("{} will not stop for the junction", a.name),
+                        Some(BrakeReason::Actor {
+                            name: a.name.clone(),
+                            class: a.class,
+                        }),
+                    ),
+                    &mut target,
+                    &mut why,
+                );
+            }
             if must_yield && entry > -1.0 && entry < 12.0 && !junction_clear(obs, j) {
                 consider(
                     entry + 2.0,

@@ -8,6 +8,7 @@
 pub mod choice;
 pub mod cross_traffic;
 pub mod expert;
+mod expert_forecast;
 pub mod perceived;
 pub mod python;
 pub mod tracks;

@@ -9,6 +9,7 @@ use serde::Serialize;
 pub use plan::{RouteError, RouteJunction, RoutePlan};
 pub use spec::{Command, RouteSpec, ScenarioKind, ScenarioSpec, Waypoint};
 
+use crate::town::network::Turn;
 use crate::town::{EndControl, Town, TownSpecError};
 
 /// The routes that ship with rco, embedded so the binary runs from anywhere.
@@ -327,6 +328,43 @@ impl Route {
                     {
                         return Err(bad(format!(
                             "no signalised junction on the route after {} m",
+                            sc.at_m
+                        )));
+                    }
+                }
+                ScenarioKind::RedLightRunner => {
+                    if self
+                        .junction_after(sc.at_m, |j| !net.red_crossings(j.connector).is_empty())
+                        .is_none()
+                    {
+                        return Err(bad(format!(
+                            "no signalised junction after {} m where a crossing road runs \
+                             straight across the route in another phase",
+                            sc.at_m
+                        )));
+                    }
+                }
+                ScenarioKind::PedestrianAtTurn => {
+                    if self
+                        .junction_after(sc.at_m, |j| matches!(j.turn, Turn::Left | Turn::Right))
+                        .is_none()
+                    {
+                        return Err(bad(format!(
+                            "no junction after {} m where the route turns left or right",
+                            sc.at_m
+                        )));
+                    }
+                }
+                ScenarioKind::ParkingCutIn | ScenarioKind::HardBrakingLead => {
+                    let room = 60.0;
+                    if !self.on_road_lane(sc.at_m, town)
+                        || !self.on_road_lane((sc.at_m - 8.0).max(0.0), town)
+                        || !self.on_road_lane(sc.at_m + 12.0, town)
+                        || sc.at_m + room > length
+                    {
+                        return Err(bad(format!(
+                            "at_m = {} must be on a road, 8 m after and 12 m before any \
+                             junction, with {room:.0} m of route after it",
                             sc.at_m
                         )));
                     }

@@ -50,6 +50,17 @@ pub enum ScenarioKind {
     StopCrossTraffic,
     /// A slow vehicle drives ahead in the ego's lane.
     SlowLeadVehicle,
+    /// A vehicle on a crossing road runs its red light across the ego's path while the ego
+    /// has green (CARLA's `OppositeVehicleRunningRedLight`).
+    RedLightRunner,
+    /// A pedestrian crosses the road the ego turns into (CARLA's
+    /// `VehicleTurningRoutePedestrian`).
+    PedestrianAtTurn,
+    /// A car parked at the kerb ahead pulls out into the ego's lane (CARLA's `ParkingCutIn`).
+    ParkingCutIn,
+    /// A vehicle ahead in the ego's lane brakes as hard as it can, stands, and drives on
+    /// (CARLA's `HardBreakRoute` / `FollowLeadingVehicle`).
+    HardBrakingLead,
 }
 
 impl ScenarioKind {
@@ -61,6 +72,10 @@ impl ScenarioKind {
             Self::RedLight => "red_light",
             Self::StopCrossTraffic => "stop_cross_traffic",
             Self::SlowLeadVehicle => "slow_lead_vehicle",
+            Self::RedLightRunner => "red_light_runner",
+            Self::PedestrianAtTurn => "pedestrian_at_turn",
+            Self::ParkingCutIn => "parking_cut_in",
+            Self::HardBrakingLead => "hard_braking_lead",
         }
     }
 }

@@ -13,7 +13,8 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::town::network::{EndControl, LaneKind, LightState, Network};
+use super::orders::ScenarioOrders;
+use crate::town::network::{EndControl, LaneKind, LightState, Network, v2};
 
 /// How long an NPC takes to react to the ego cutting into its path (s).
 pub const REACTION_S: f64 = 1.0;
@@ -99,6 +100,8 @@ pub struct Driver {
     pub accel_mps2: f64,
     /// Since when the ego has been cutting into the driver's path (s), while it is.
     pub ego_cut_in_since_s: Option<f64>,
+    /// What a scenario asks of it beyond the rules (none for background drivers).
+    pub orders: ScenarioOrders,
 }
 
 /// Something on or near a driver's path.
@@ -191,7 +194,14 @@ impl Driver {
             let r = path.point_at(self.s_m - 0.5);
             (p[1] - r[1]).atan2(p[0] - r[0])
         };
-        (p, h)
+        match self.orders.pull_out {
+            Some(out) => {
+                let (offset, slope) = out.offset_at(self.s_m);
+                let at = v2::add(p, v2::scale(v2::right([h.cos(), h.sin()]), offset));
+                (at, h - slope.atan())
+            }
+            None => (p, h),
+        }
     }
 
     /// Points ahead along the route every `step_m` up to `ahead_m`, with their distance.
@@ -292,13 +302,14 @@ pub fn decide(
     let path = driver.path_ahead(net, 50.0, 2.0);
     let others = obstacles.iter().filter(|o| o.who != EGO);
     let mut gap = nearest_on_path(driver, &path, others, me, heading);
+    let runs_controls = driver.orders.runs_controls;
     if let Some(g) = ego_gap(
         driver,
         &path,
         obstacles,
         me,
         heading,
-        view.ego_violating(),
+        view.ego_violating() || runs_controls,
         t_s,
     ) && gap.is_none_or(|(d, _)| g.0 < d)
     {
@@ -324,8 +335,14 @@ pub fn decide(
             break;
         }
     }
-    // Controls at the end of the lanes ahead, and junction entry.
-    for k in 0..driver.route.len().saturating_sub(1) {
+    // Controls at the end of the lanes ahead, and junction entry (not for a driver that runs
+    // them).
+    let controls_ahead = if runs_controls {
+        0
+    } else {
+        driver.route.len().saturating_sub(1)
+    };
+    for k in 0..controls_ahead {
         let l = &net.lanes[driver.route[k]];
         if l.kind == LaneKind::Connector {
             continue;
@@ -403,6 +420,26 @@ pub fn decide(
         .idm
         .accel(v, v0, gap)
         .clamp(-max_brake, driver.idm.accel_mps2);
+    emergency_stop(driver, max_brake, t_s);
+}
+
+/// Carries out an ordered emergency stop: full braking to a standstill, standing for its hold,
+/// then driving on as before without the scenario's speed cap.
+fn emergency_stop(driver: &mut Driver, max_brake: f64, t_s: f64) {
+    let Some(stop) = driver.orders.emergency_stop.as_mut() else {
+        return;
+    };
+    if driver.speed_mps > 0.05 && stop.stood_since_s.is_none() {
+        driver.accel_mps2 = -max_brake;
+        return;
+    }
+    let since = *stop.stood_since_s.get_or_insert(t_s);
+    if t_s - since < stop.hold_s {
+        driver.accel_mps2 = -max_brake;
+    } else {
+        driver.orders.emergency_stop = None;
+        driver.speed_cap_mps = None;
+    }
 }
 
 /// The gap to the ego on the driver's path, as the driver perceives it: at once, unless the ego
@@ -448,7 +485,20 @@ pub fn advance(driver: &mut Driver, net: &Network, ds: f64) {
         if net.lanes[left].kind == LaneKind::Connector && driver.reservation == Some(left) {
             driver.reservation = None;
         }
+        if net.lanes[left].kind == LaneKind::Connector && driver.orders.runs_controls {
+            // The junction it ran is behind it: from here on it drives as anyone else.
+            driver.orders.runs_controls = false;
+            driver.speed_cap_mps = None;
+        }
         driver.stop = StopProgress::Approaching;
+        driver.orders.pull_out = None;
+    }
+    if driver
+        .orders
+        .pull_out
+        .is_some_and(|out| out.done(driver.s_m))
+    {
+        driver.orders.pull_out = None;
     }
     let len = net.lanes[driver.lane()].path.length_m();
     if driver.route.len() == 1 && driver.s_m > len {

@@ -12,6 +12,11 @@
 //! ([`EgoConduct::has_turn_before`]), for at most [`EGO_TURN_S`] while it stands and for as
 //! long as it is crossing once it went. Without that, a driver that arrived later started at
 //! the same moment as the ego and both stopped in the junction, each in the other's path.
+//!
+//! Where the ego comes on the priority road (no sign or signal on its approach) toward a
+//! junction whose other approaches have stop signs, a driver at one of those signs accepts no
+//! gap shorter than [`PRIORITY_GAP_S`] ([`EgoConduct::has_priority_over`]): it does not pull
+//! out in front of the ego, as drivers leaving a stop sign give way to the main road.
 
 use crate::town::network::{EndControl, LightState, Network};
 use crate::vehicle::{EgoState, FRONT_BUMPER_M};
@@ -26,6 +31,10 @@ const AT_LINE_M: f64 = 3.0;
 /// arriving first, before it goes anyway (s).
 pub const EGO_TURN_S: f64 = 5.0;
 
+/// The shortest gap a driver at a stop sign accepts before the ego on the priority road reaches
+/// the junction (s).
+pub const PRIORITY_GAP_S: f64 = 5.0;
+
 /// The ego's conduct, tracked at the traffic's decision rate.
 #[derive(Debug, Clone, Default)]
 pub struct EgoConduct {
@@ -39,6 +48,9 @@ pub struct EgoConduct {
     entered: bool,
     /// Whether it entered against the signal or sign.
     violating: bool,
+    /// When it is driving toward that lane's stop line (above 1 m/s): the seconds until its
+    /// front gets there.
+    arrival_in_s: Option<f64>,
 }
 
 impl EgoConduct {
@@ -75,6 +87,28 @@ impl EgoConduct {
                 .any(|&c| net.lanes[c].conflicts.contains(&connector))
     }
 
+    /// Whether a driver leaving a stop sign by `connector` must let the ego pass first: the ego
+    /// drives toward the same junction on an approach with no sign or signal, reaches its line
+    /// within [`PRIORITY_GAP_S`], and one of its ways through crosses or joins `connector`.
+    pub fn has_priority_over(&self, net: &Network, connector: usize) -> bool {
+        let (Some(approach), Some(arrival)) = (self.approach, self.arrival_in_s) else {
+            return false;
+        };
+        let (mine, theirs) = (&net.lanes[approach], &net.lanes[connector]);
+        let from_a_stop = theirs
+            .predecessors
+            .first()
+            .is_some_and(|&l| matches!(net.lanes[l].end_control, EndControl::Stop { .. }));
+        arrival <= PRIORITY_GAP_S
+            && from_a_stop
+            && mine.end_control == EndControl::None
+            && mine.node == theirs.node
+            && mine.successors.iter().any(|&c| {
+                net.lanes[c].conflicts.contains(&connector)
+                    || net.lanes[c].successors == theirs.successors
+            })
+    }
+
     /// Updates the verdict from the ego's state and the lights at `t_s`.
     pub fn update(&mut self, net: &Network, ego: &EgoState, lights: &[Vec<LightState>], t_s: f64) {
         let (s, c) = ego.yaw_rad.sin_cos();
@@ -99,6 +133,8 @@ impl EgoConduct {
                 ..Self::default()
             };
         }
+        self.arrival_in_s =
+            (front_s < line && ego.speed_mps > 1.0).then(|| (line - front_s) / ego.speed_mps);
         if front_s < line {
             if line - front_s <= STOP_ZONE_M && ego.speed_mps.abs() < 0.1 {
                 self.stood = true;
@@ -334,5 +370,43 @@ mod tests {
             entered - arrived
         );
         assert!(entered - arrived < EGO_TURN_S + 1.0);
+    }
+
+    #[test]
+    fn a_driver_at_a_stop_sign_lets_the_ego_on_the_priority_road_pass() {
+        let town = Town::load("arterial").expect("built-in town");
+        let net = &town.network;
+        // A side-street stop, a priority approach to the same junction, and a way out of the
+        // stop that crosses the priority approach's ways through.
+        let (priority, connector) = net
+            .lanes
+            .iter()
+            .filter(|l| matches!(l.end_control, EndControl::Stop { .. }))
+            .find_map(|stop| {
+                net.lanes.iter().find_map(|p| {
+                    let main = p.kind == crate::town::LaneKind::Driving
+                        && p.end_control == EndControl::None
+                        && p.node == stop.node
+                        && p.path.length_m() > 80.0;
+                    let c = stop.successors.iter().copied().find(|&c| {
+                        p.successors
+                            .iter()
+                            .any(|&m| net.lanes[m].conflicts.contains(&c))
+                    })?;
+                    main.then_some((p.id, c))
+                })
+            })
+            .expect("a two-way stop");
+        let end = net.lanes[priority].path.length_m();
+        let lights = lights(&town, LightState::Green);
+        let verdict = |to_line: f64, speed: f64| {
+            let mut conduct = EgoConduct::default();
+            let ego = ego_on(&town, priority, end, to_line, speed);
+            conduct.update(net, &ego, &lights, 0.0);
+            conduct.has_priority_over(net, connector)
+        };
+        assert!(verdict(40.0, 12.0), "3.3 s away at 12 m/s: wait");
+        assert!(!verdict(70.0, 12.0), "5.8 s away: go");
+        assert!(!verdict(10.0, 0.0), "the ego standing: go");
     }
 }

@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::driver::{Driver, Idm, StopProgress};
 use super::lights::LampBindings;
+use super::orders::ScenarioOrders;
 use super::sidewalks::{SidewalkGraph, WalkKind};
 use super::stepping::DECISION_DT_S;
 use super::walker::Walker;
@@ -220,6 +221,7 @@ impl Traffic {
                         speed_cap_mps: speed_cap,
                         accel_mps2: 0.0,
                         ego_cut_in_since_s: None,
+                        orders: ScenarioOrders::default(),
                     })
                 }
                 ObjectClass::Pedestrian => {
@@ -289,6 +291,7 @@ impl Traffic {
             speed_cap_mps,
             accel_mps2: 0.0,
             ego_cut_in_since_s: None,
+            orders: ScenarioOrders::default(),
         }
     }
 }

@@ -298,6 +298,10 @@ impl TrafficView for DriveState<'_> {
         if l.conflicts.iter().any(taken_by_other) {
             return false;
         }
+        // Leaving a stop sign: no pulling out in front of the ego on the priority road.
+        if self.ego_conduct.has_priority_over(self.net, lane) {
+            return false;
+        }
         // The ego inside the junction on or near a conflicting path.
         let ego = [self.ego.x_m, self.ego.y_m];
         for &c in l.conflicts.iter().chain(std::iter::once(&lane)) {

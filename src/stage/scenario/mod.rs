@@ -9,10 +9,21 @@
 //! | `red_light` | `red_light`: the ego's signal turns red on approach |
 //! | `stop_cross_traffic` | `stop_cross_traffic`: cross traffic arrives at an all-way stop |
 //! | `slow_lead_vehicle` | `slow_lead_vehicle`: a slow vehicle drives the route ahead |
+//! | `red_light_runner` | `red_light_runner`: a car runs its red across the ego's green |
+//! | `pedestrian_at_turn` | `pedestrian_at_turn`: a pedestrian crosses the road the ego turns into |
+//! | `parking_cut_in` | `parking_cut_in`: a parked car pulls out into the ego's lane |
+//! | `hard_braking_lead` | `hard_braking_lead`: a car ahead brakes hard, stands, drives on |
+//!
+//! A scenario is pending until its trigger fires; kinds with a second act (the hard-braking
+//! lead) stay running until it is done.
 
 mod cyclist_crossing;
+mod hard_braking_lead;
 mod object_crossing;
+mod parking_cut_in;
+mod pedestrian_at_turn;
 mod red_light;
+mod red_light_runner;
 mod slow_lead_vehicle;
 mod stop_cross_traffic;
 
@@ -32,12 +43,34 @@ pub struct ScenarioEvent {
     pub kind: ScenarioKind,
     /// What happened.
     pub what: String,
+    /// The actors it set in motion, by body name.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub actors: Vec<String>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
+    /// Waiting for its trigger.
     Pending,
+    /// Triggered; a second act is still to come.
+    Running,
+    /// Done.
     Triggered,
+}
+
+/// What a trigger did: its account, and the actors it set in motion.
+struct Fired {
+    what: String,
+    actors: Vec<usize>,
+}
+
+impl Fired {
+    fn new(what: String, actors: &[usize]) -> Self {
+        Self {
+            what,
+            actors: actors.to_vec(),
+        }
+    }
 }
 
 /// One scenario of the route and the actors reserved for it.
@@ -70,7 +103,11 @@ pub fn reserve_for(route: &Route) -> ActorPool {
             }
             ScenarioKind::CyclistCrossing => pool.bicycles += 1,
             ScenarioKind::StopCrossTraffic => pool.vehicles += 2,
-            ScenarioKind::SlowLeadVehicle => pool.vehicles += 1,
+            ScenarioKind::SlowLeadVehicle
+            | ScenarioKind::RedLightRunner
+            | ScenarioKind::ParkingCutIn
+            | ScenarioKind::HardBrakingLead => pool.vehicles += 1,
+            ScenarioKind::PedestrianAtTurn => pool.pedestrians += 1,
             ScenarioKind::RedLight => {}
         }
     }
@@ -90,13 +127,8 @@ struct Moment<'a> {
 /// right, the far kerb on the left, the sidewalk width, and where a van stands clear of the
 /// driving lanes (in the parking strip where there is one, else up on the sidewalk).
 fn kerb_offset(route: &Route, town: &Town, s_m: f64) -> (f64, f64, f64, f64) {
-    let k = route
-        .plan
-        .piece_s_m
-        .iter()
-        .rposition(|&p| p <= s_m)
-        .unwrap_or(0);
-    let lane = &town.network.lanes[route.plan.pieces[k].lane];
+    let (_, lane, _) = piece_at(route, s_m);
+    let lane = &town.network.lanes[lane];
     let Some(r) = lane.road else {
         return (5.0, 5.0, 3.0, 6.2);
     };
@@ -135,7 +167,11 @@ impl ScenarioRunner {
                 ScenarioKind::DynamicObjectCrossing => (1, 1, 0),
                 ScenarioKind::CyclistCrossing => (0, 0, 1),
                 ScenarioKind::StopCrossTraffic => (2, 0, 0),
-                ScenarioKind::SlowLeadVehicle => (1, 0, 0),
+                ScenarioKind::SlowLeadVehicle
+                | ScenarioKind::RedLightRunner
+                | ScenarioKind::ParkingCutIn
+                | ScenarioKind::HardBrakingLead => (1, 0, 0),
+                ScenarioKind::PedestrianAtTurn => (0, 1, 0),
                 ScenarioKind::RedLight => (0, 0, 0),
             };
             runner.items.push(Item {
@@ -147,16 +183,18 @@ impl ScenarioRunner {
                 bicycles: take(&mut bicycles, nb),
             });
         }
-        // Set pieces that stand from the start: occluders, slow leads.
+        // Set pieces that stand from the start: occluders, parked cars, slow leads.
         for item in &mut runner.items {
             match item.kind {
                 ScenarioKind::DynamicObjectCrossing => {
                     object_crossing::setup(item, route, town, traffic);
                 }
-                ScenarioKind::SlowLeadVehicle
-                    if slow_lead_vehicle::setup(item, route, town, traffic) =>
-                {
-                    item.phase = Phase::Triggered;
+                ScenarioKind::ParkingCutIn => parking_cut_in::setup(item, route, town, traffic),
+                ScenarioKind::SlowLeadVehicle => {
+                    if let Some(fired) = slow_lead_vehicle::setup(item, route, town, traffic) {
+                        item.phase = Phase::Triggered;
+                        runner.events.push(event(traffic, 0.0, item.kind, fired));
+                    }
                 }
                 _ => {}
             }
@@ -182,30 +220,85 @@ impl ScenarioRunner {
             t_s,
         };
         for item in &mut self.items {
-            if item.phase != Phase::Pending {
-                continue;
-            }
-            let what = match item.kind {
-                ScenarioKind::DynamicObjectCrossing => {
-                    object_crossing::trigger(item, &moment, traffic)
-                }
-                ScenarioKind::CyclistCrossing => cyclist_crossing::trigger(item, &moment, traffic),
-                ScenarioKind::RedLight => red_light::trigger(item, &moment, traffic),
-                ScenarioKind::StopCrossTraffic => {
-                    stop_cross_traffic::trigger(item, &moment, traffic)
-                }
-                ScenarioKind::SlowLeadVehicle => None,
+            let fired = match item.phase {
+                Phase::Pending => trigger(item, &moment, traffic),
+                Phase::Running => second_act(item, &moment, traffic),
+                Phase::Triggered => continue,
             };
-            if let Some(what) = what {
-                item.phase = Phase::Triggered;
-                self.events.push(ScenarioEvent {
-                    time_s: t_s,
-                    kind: item.kind,
-                    what,
-                });
+            if let Some(fired) = fired {
+                item.phase = match (item.phase, item.kind) {
+                    (Phase::Pending, ScenarioKind::HardBrakingLead) if !fired.actors.is_empty() => {
+                        Phase::Running
+                    }
+                    _ => Phase::Triggered,
+                };
+                self.events.push(event(traffic, t_s, item.kind, fired));
             }
         }
     }
+}
+
+/// Fires a pending scenario's trigger if its moment has come.
+fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Option<Fired> {
+    let named = |what: Option<String>, actors: &[usize]| what.map(|w| Fired::new(w, actors));
+    match item.kind {
+        ScenarioKind::DynamicObjectCrossing => named(
+            object_crossing::trigger(item, m, traffic),
+            &item.pedestrians,
+        ),
+        ScenarioKind::CyclistCrossing => {
+            named(cyclist_crossing::trigger(item, m, traffic), &item.bicycles)
+        }
+        ScenarioKind::RedLight => named(red_light::trigger(item, m, traffic), &[]),
+        ScenarioKind::StopCrossTraffic => named(
+            stop_cross_traffic::trigger(item, m, traffic),
+            &item.vehicles,
+        ),
+        ScenarioKind::SlowLeadVehicle => None,
+        ScenarioKind::RedLightRunner => red_light_runner::trigger(item, m, traffic),
+        ScenarioKind::PedestrianAtTurn => pedestrian_at_turn::trigger(item, m, traffic),
+        ScenarioKind::ParkingCutIn => parking_cut_in::trigger(item, m, traffic),
+        ScenarioKind::HardBrakingLead => hard_braking_lead::trigger(item, m, traffic),
+    }
+}
+
+/// The second act of a running scenario, when its moment has come.
+fn second_act(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Option<Fired> {
+    match item.kind {
+        ScenarioKind::HardBrakingLead => hard_braking_lead::brake(item, m, traffic),
+        _ => None,
+    }
+}
+
+/// The event of a scenario that fired, with its actors' names.
+fn event(traffic: &Traffic, time_s: f64, kind: ScenarioKind, fired: Fired) -> ScenarioEvent {
+    ScenarioEvent {
+        time_s,
+        kind,
+        what: fired.what,
+        actors: fired
+            .actors
+            .iter()
+            .filter_map(|&i| traffic.actors.get(i).map(|a| a.name.clone()))
+            .collect(),
+    }
+}
+
+/// The route piece at route distance `s_m`: its index, its lane, and the arc length there on
+/// that lane.
+fn piece_at(route: &Route, s_m: f64) -> (usize, usize, f64) {
+    let k = route
+        .plan
+        .piece_s_m
+        .iter()
+        .rposition(|&p| p <= s_m)
+        .unwrap_or(0);
+    let piece = route.plan.pieces[k];
+    (
+        k,
+        piece.lane,
+        piece.from_s_m + (s_m - route.plan.piece_s_m[k]),
+    )
 }
 
 /// Point and heading of the route centre line at `s_m`.

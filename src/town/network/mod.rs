@@ -289,6 +289,43 @@ impl Network {
             .sum()
     }
 
+    /// The straight connectors through the same signalised junction that cross `connector`
+    /// (merging into the same exit does not count) and whose approach runs in another phase
+    /// than its own: the paths of a car that runs its red across a car on `connector` driving
+    /// on green. In lane-graph order.
+    pub fn red_crossings(&self, connector: usize) -> Vec<usize> {
+        let phase = |c: &Lane| {
+            let incoming = c.predecessors.first()?;
+            let l = &self.lanes[*incoming];
+            match l.end_control {
+                EndControl::Signal { signal, approach } if l.kind == LaneKind::Driving => self
+                    .signals
+                    .get(signal)
+                    .and_then(|p| p.phase_of.get(approach))
+                    .map(|&ph| (signal, ph, l.road)),
+                _ => None,
+            }
+        };
+        let Some(own) = self.lanes.get(connector) else {
+            return vec![];
+        };
+        let Some((signal, own_phase, own_road)) = phase(own) else {
+            return vec![];
+        };
+        own.conflicts
+            .iter()
+            .copied()
+            .filter(|&c| {
+                let lane = &self.lanes[c];
+                lane.turn == Some(Turn::Straight)
+                    && lane.successors != own.successors
+                    && phase(lane).is_some_and(|(s, ph, road)| {
+                        s == signal && ph != own_phase && road != own_road
+                    })
+            })
+            .collect()
+    }
+
     /// The road lane nearest to `p` whose direction is within 60° of `heading_rad`, if one is
     /// within `max_distance_m`; bike lanes only when `bike` is set.
     pub fn nearest_lane(

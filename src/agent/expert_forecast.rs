@@ -1,0 +1,59 @@
+//! The expert's look at cross traffic that will not stop: a vehicle or bicycle heading across
+//! the route into the junction ahead that could no longer stop short of it at an ordinary
+//! braking (it is running its light or sign), and whose constant-velocity forecast meets the
+//! ego's own on the route within [`HORIZON_S`] (PDM-Lite forecasts the other vehicles the same
+//! way). The expert then holds before the junction until it has passed.
+
+use super::{JunctionAhead, Navigation};
+use crate::traffic::ActorState;
+use crate::vehicle::EgoState;
+
+/// How far ahead in time the forecasts reach (s).
+const HORIZON_S: f64 = 5.0;
+/// Forecast step (s).
+const STEP_S: f64 = 0.25;
+/// Closer than this, two forecast positions meet (m): about a car's length.
+const MEET_M: f64 = 4.5;
+/// A driver who means to stop brakes by the time it needs this much to stop short (m/s²).
+const ORDINARY_BRAKE_MPS2: f64 = 1.8;
+
+/// The cross-traffic actor that will run into junction `j` across the ego's path, if any.
+pub(super) fn runs_into<'a>(
+    actors: &'a [ActorState],
+    ego: &EgoState,
+    nav: &Navigation,
+    j: &JunctionAhead,
+) -> Option<&'a ActorState> {
+    let ego_speed = ego.speed_mps.max(2.0);
+    actors.iter().find(|a| {
+        if !matches!(
+            a.class,
+            crate::kinds::ObjectClass::Vehicle | crate::kinds::ObjectClass::Bicycle
+        ) || a.speed_mps < 4.0
+        {
+            return false;
+        }
+        let (s, c) = a.yaw_rad.sin_cos();
+        let to_centre = [j.centre[0] - a.position_m[0], j.centre[1] - a.position_m[1]];
+        let dist = to_centre[0].hypot(to_centre[1]);
+        let toward = to_centre[0] * c + to_centre[1] * s > 0.7 * dist;
+        let crossing = (a.yaw_rad - ego.yaw_rad).cos().abs() < 0.7;
+        let to_edge = dist - j.radius_m;
+        if !toward || !crossing || to_edge <= 0.0 {
+            return false;
+        }
+        let needs = a.speed_mps * a.speed_mps / (2.0 * to_edge.max(0.5));
+        if needs < ORDINARY_BRAKE_MPS2 {
+            return false;
+        }
+        (1..=(HORIZON_S / STEP_S) as u32).any(|k| {
+            let t = f64::from(k) * STEP_S;
+            let theirs = [
+                a.position_m[0] + c * a.speed_mps * t,
+                a.position_m[1] + s * a.speed_mps * t,
+            ];
+            let ours = nav.path.point_at(nav.progress_m + ego_speed * t);
+            (theirs[0] - ours[0]).hypot(theirs[1] - ours[1]) < MEET_M
+        })
+    })
+}
