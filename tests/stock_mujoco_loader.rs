@@ -36,7 +36,7 @@ fn exported_worlds_load_in_stock_mujoco() {
         ),
         ("proving_ground".to_owned(), rco::dynamics::proving_ground()),
     ];
-    for name in ["downtown", "suburb", "arterial"] {
+    for (name, _) in rco::town::BUILTIN_TOWNS {
         let town = rco::town::Town::load(name).expect("town loads");
         let pool = rco::traffic::Density::Medium.pool(&town);
         let atmosphere = rco::kinds::atmosphere::Atmosphere::new(

@@ -69,6 +69,103 @@ fn towns_have_their_character_and_enough_lanes() {
     assert!(degrees.contains(&3) && degrees.contains(&4), "{degrees:?}");
 }
 
+/// The deflection at a bend node (two roads), in degrees: 0 where the road runs straight on.
+fn bend_deg(n: &rco::town::network::Node) -> Option<f64> {
+    let [(_, a), (_, b)] = n.arms.as_slice() else {
+        return None;
+    };
+    let cos = -(a[0] * b[0] + a[1] * b[1]);
+    Some(cos.clamp(-1.0, 1.0).acos().to_degrees())
+}
+
+#[test]
+fn the_new_towns_have_their_character() {
+    // Hillside: curving streets (polylines through via points), T-junctions and a signal.
+    let hillside = Town::load("hillside").expect("loads");
+    let bends = hillside
+        .network
+        .nodes
+        .iter()
+        .filter_map(bend_deg)
+        .filter(|d| (15.0..=60.0).contains(d))
+        .count();
+    assert!(bends >= 6, "{bends} bends of 15-60 degrees");
+    assert!(hillside.network.signals.len() == 1 && hillside.network.stop_signs.len() >= 4);
+    // Expressway: three lanes each way at 80 km/h, a junction-free stretch of 450 m or more.
+    let expressway = Town::load("expressway").expect("loads");
+    let fast = expressway
+        .network
+        .roads
+        .iter()
+        .filter(|r| r.spec.lanes_per_direction == 3 && r.spec.speed_limit_mps > 79.0 / 3.6)
+        .map(|r| r.length_m - r.clear_from_m - r.clear_to_m)
+        .fold(0.0, f64::max);
+    assert!(fast >= 450.0, "longest free three-lane stretch {fast:.0} m");
+    assert_eq!(expressway.network.signals.len(), 2);
+    // Old town: narrow one-lane streets, short blocks, stop signs at every junction.
+    let oldtown = Town::load("oldtown").expect("loads");
+    let net = &oldtown.network;
+    assert!(net.lane_width_m <= 3.0);
+    assert!(net.roads.iter().all(|r| r.spec.lanes_per_direction == 1));
+    let junctions = net.nodes.iter().filter(|n| n.arms.len() >= 3).count();
+    let stopped = net
+        .nodes
+        .iter()
+        .enumerate()
+        .filter(|(i, n)| n.arms.len() >= 3 && net.stop_signs.iter().any(|s| s.node == *i))
+        .count();
+    assert!(
+        junctions >= 12 && stopped == junctions,
+        "{stopped} of {junctions}"
+    );
+    let short = net.roads.iter().filter(|r| r.length_m < 80.0).count();
+    assert!(short >= 20, "{short} blocks under 80 m");
+}
+
+#[test]
+fn a_road_through_via_points_is_a_polyline_of_straight_pieces() {
+    let text = r#"
+name = "via"
+[[nodes]]
+id = "a"
+at = [0, 0]
+[[nodes]]
+id = "b"
+at = [200, 0]
+[[roads]]
+from = "a"
+to = "b"
+via = [[60, 30], [140, 30]]
+crosswalks_at = [0.5]
+"#;
+    let town = Town::from_text("via.toml", text).expect("builds");
+    let net = &town.network;
+    assert_eq!(net.roads.len(), 3, "three straight pieces");
+    let ids: Vec<&str> = net.nodes.iter().map(|n| n.spec.id.as_str()).collect();
+    assert!(ids.contains(&"a~b~1") && ids.contains(&"a~b~2"), "{ids:?}");
+    // The crosswalk at half the whole length falls on the middle piece, at its middle.
+    assert_eq!(net.crosswalks.len(), 1);
+    let c = net.crosswalks[0].centre;
+    assert!(
+        (c[0] - 100.0).abs() < 0.5 && (c[1] - 30.0).abs() < 0.5,
+        "{c:?}"
+    );
+    // Every lane runs through the bends: a driving lane's path is connected end to end.
+    let lane = net
+        .lanes
+        .iter()
+        .find(|l| l.kind == LaneKind::Driving && l.road == Some(0))
+        .expect("a lane");
+    assert!(!lane.successors.is_empty() || !lane.predecessors.is_empty());
+    // A via piece shorter than 30 m is refused like any short road, naming the bend nodes.
+    let short = text.replace("[[60, 30], [140, 30]]", "[[60, 30], [80, 30]]");
+    let err = Town::from_text("via.toml", &short).unwrap_err();
+    assert!(
+        err.to_string().contains("a~b~1-a~b~2") && err.to_string().contains("30 m"),
+        "{err}"
+    );
+}
+
 fn route_text(waypoints: &str) -> String {
     format!(
         "id = \"broken\"\ntown = \"downtown\"\nweather = \"clear\"\ndaylight = \"noon\"\n{waypoints}"

@@ -13,7 +13,7 @@ use rco::vehicle::Action;
 
 #[test]
 fn lights_cycle_with_their_plan_and_conflicting_approaches_never_share_green() {
-    for name in ["downtown", "suburb", "arterial"] {
+    for (name, _) in rco::town::BUILTIN_TOWNS {
         let town = Town::load(name).expect("loads");
         for plan in &town.network.signals {
             let t = plan.timing;

@@ -1,6 +1,6 @@
 //! Protects the traffic: over a five-minute high-density soak in every town, NPC vehicles and
-//! bicycles never collide with each other or with pedestrians (counted as footprint
-//! overlaps), everyone keeps moving, pedestrians cross and only at crosswalks, and the same
+//! bicycles (at least 7 per lane km) never collide with each other or with pedestrians (counted
+//! as footprint overlaps), everyone keeps moving, pedestrians cross and only at crosswalks, and the same
 //! seed gives the same traffic.
 
 use rco::traffic::Density;
@@ -8,7 +8,12 @@ use rco::traffic::soak::run;
 
 #[test]
 fn five_minute_high_density_soak_has_no_collisions() {
-    for town in ["downtown", "suburb", "arterial"] {
+    for (town, _) in rco::town::BUILTIN_TOWNS {
+        let lane_km = rco::town::Town::load(town)
+            .expect("loads")
+            .network
+            .lane_length_m()
+            / 1000.0;
         let r = run(town, Density::High, 7, 300.0).expect("soak runs");
         eprintln!(
             "{town}: {:?} actors, {} vehicle and {} pedestrian collisions, {} crossings, mean speed {:.2} m/s, traffic share {:.2}, {} stuck drivers removed",
@@ -20,7 +25,11 @@ fn five_minute_high_density_soak_has_no_collisions() {
             r.traffic_share,
             r.stuck_removed
         );
-        assert!(r.actors[0] >= 30, "{town}: {} vehicles", r.actors[0]);
+        assert!(
+            r.actors[0] as f64 >= 7.0 * lane_km,
+            "{town}: {} vehicles on {lane_km:.1} km of lanes",
+            r.actors[0]
+        );
         assert_eq!(r.vehicle_collisions, 0, "{town}: vehicles collided");
         assert!(
             r.pedestrian_collisions <= 1,

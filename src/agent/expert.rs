@@ -3,7 +3,8 @@
 //! gaps: stop sign 2.0 m, red light 6.0 m, pedestrian 4.0 m, bicycle 4.0 m, vehicle 4.0 m. It
 //! waits at stop signs, and before turning left or entering an unsignalised junction it waits
 //! until no moving vehicle is near; before any junction it holds for cross traffic that will
-//! not stop for its light or sign (`expert_forecast`).
+//! not stop for its light or sign (`expert_forecast`). A person standing beside its lane is
+//! passed at 3 m/s, not waited for.
 
 use serde::Serialize;
 
@@ -66,6 +67,12 @@ impl Expert {
 }
 
 const DECEL_MPS2: f64 = 2.5;
+
+/// A standing person this far from the route's centre line (m) is beside a 3 m lane, not in it.
+const BESIDE_LANE_M: f64 = 1.6;
+
+/// The speed at which the expert passes a person standing beside its lane (m/s).
+const PASSING_MPS: f64 = 3.0;
 
 impl Agent for Expert {
     fn name(&self) -> &'static str {
@@ -139,6 +146,21 @@ impl Agent for Expert {
                 continue;
             }
             let gap = p.s_m - nav.progress_m - FRONT_BUMPER_M - a.size_m[0] / 2.0;
+            // A person standing beside the lane (at the kerb of a narrow sidewalk) waits for
+            // the car, as walkers do: pass them at a walking pace rather than wait for them.
+            if a.class == ObjectClass::Pedestrian
+                && a.speed_mps < 0.3
+                && p.lateral_m.abs() > BESIDE_LANE_M
+            {
+                if gap < 15.0 && PASSING_MPS < target {
+                    target = PASSING_MPS;
+                    why = (
+                        format!("{} beside the lane", a.name),
+                        actor_reason(a, gap).1,
+                    );
+                }
+                continue;
+            }
             consider(gap, margin, actor_reason(a, gap), &mut target, &mut why);
         }
         // Junctions ahead.

@@ -71,6 +71,13 @@ pub const BUILTIN_ROUTES: [(&str, &str); 13] = [
 /// Most scenarios on a route.
 const MAX_SCENARIOS: usize = 32;
 
+/// The narrowest sidewalk a scenario's car can stand on without reaching into the lane (m).
+const KERB_STAND_SIDEWALK_M: f64 = 2.0;
+
+/// Why a scenario that parks a car at the kerb is refused where it cannot stand clear.
+const NO_KERB_ROOM: &str = "the road there has no parking strip and a sidewalk under 2 m: the \
+                            scenario's car would stand in the lane";
+
 /// Errors loading a route.
 #[derive(Debug, thiserror::Error)]
 pub enum LoadRouteError {
@@ -263,6 +270,22 @@ impl Route {
             .find(|j| j.s_m >= s_m && pred(j))
     }
 
+    /// Whether a car can stand at the kerb at `s_m` clear of the lane: the road has a parking
+    /// strip, or a sidewalk of at least [`KERB_STAND_SIDEWALK_M`] to stand on.
+    fn room_at_kerb(&self, s_m: f64, town: &Town) -> bool {
+        let k = self
+            .plan
+            .piece_s_m
+            .iter()
+            .rposition(|&s| s <= s_m)
+            .unwrap_or(0);
+        let lane = &town.network.lanes[self.plan.pieces[k].lane];
+        lane.road.is_some_and(|r| {
+            let spec = &town.network.roads[r].spec;
+            spec.parking || spec.sidewalk_m >= KERB_STAND_SIDEWALK_M
+        })
+    }
+
     /// Whether the route point at `s_m` lies on a road lane (not inside a junction).
     pub fn on_road_lane(&self, s_m: f64, town: &Town) -> bool {
         let k = self
@@ -309,6 +332,11 @@ impl Route {
                             "at_m = {} is inside a junction; move it onto a road",
                             sc.at_m
                         )));
+                    }
+                    if sc.kind == ScenarioKind::DynamicObjectCrossing
+                        && !self.room_at_kerb(sc.at_m, town)
+                    {
+                        return Err(bad(NO_KERB_ROOM.into()));
                     }
                 }
                 ScenarioKind::CyclistCrossing => {
@@ -367,6 +395,9 @@ impl Route {
                              junction, with {room:.0} m of route after it",
                             sc.at_m
                         )));
+                    }
+                    if sc.kind == ScenarioKind::ParkingCutIn && !self.room_at_kerb(sc.at_m, town) {
+                        return Err(bad(NO_KERB_ROOM.into()));
                     }
                 }
                 ScenarioKind::StopCrossTraffic => {

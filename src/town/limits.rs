@@ -114,7 +114,10 @@ impl TownSpec {
                 timing(&format!("nodes[{i}] ({}).signal", n.id), s)?;
             }
         }
-        roads += self.roads.len();
+        // Each via point is a bend node and one more straight piece.
+        let via: usize = self.roads.iter().map(|r| r.via.len()).sum();
+        roads += self.roads.len() + via;
+        nodes += via;
         if nodes > MAX_NODES {
             return Err(format!(
                 "{nodes} nodes: a town has at most {MAX_NODES} (grids included)"
@@ -127,6 +130,9 @@ impl TownSpec {
         }
         for (i, r) in self.roads.iter().enumerate() {
             let key = format!("roads[{i}] ({}-{})", r.from, r.to);
+            for (k, p) in r.via.iter().enumerate() {
+                position(&format!("{key}.via[{k}]"), *p)?;
+            }
             if let Some(v) = r.props.speed_limit_kmh {
                 within(&format!("{key}.speed_limit_kmh"), v, 5.0, 130.0)?;
             }

@@ -17,10 +17,16 @@ use crate::kinds::atmosphere::Atmosphere;
 use crate::sim::MjcfSource;
 
 /// The towns that ship with rco, embedded so the binary runs from anywhere.
-pub const BUILTIN_TOWNS: [(&str, &str); 3] = [
+pub const BUILTIN_TOWNS: [(&str, &str); 6] = [
     ("downtown", include_str!("../../worlds/towns/downtown.toml")),
     ("suburb", include_str!("../../worlds/towns/suburb.toml")),
     ("arterial", include_str!("../../worlds/towns/arterial.toml")),
+    ("hillside", include_str!("../../worlds/towns/hillside.toml")),
+    (
+        "expressway",
+        include_str!("../../worlds/towns/expressway.toml"),
+    ),
+    ("oldtown", include_str!("../../worlds/towns/oldtown.toml")),
 ];
 
 /// A loaded town: its spec, network and scenery.

@@ -1,6 +1,7 @@
 //! The declarative town file (`worlds/towns/<name>.toml`): nodes (junctions, bends, dead
-//! ends), straight roads between them with lanes, bike lanes, parking, sidewalks and
-//! mid-block crosswalks, junction control (signals with phase plans, stop signs), and the
+//! ends), roads between them, straight or as polylines through `via` points (each `via` point
+//! a bend node of its own), with lanes, bike lanes, parking, sidewalks and mid-block
+//! crosswalks, junction control (signals with phase plans, stop signs), and the
 //! seeded generation of buildings, trees and parked cars. Unknown keys are errors.
 
 use std::collections::BTreeMap;
@@ -190,6 +191,11 @@ pub struct RoadSpec {
     /// Mid-block crosswalks, as fractions of the road's length.
     #[serde(default)]
     pub crosswalks_at: Vec<f64>,
+    /// Points the road passes through between its ends: it becomes a polyline, one straight
+    /// piece (at least 30 m) between each pair of points, joined at bend nodes named
+    /// `<from>~<to>~<k>` (k from 1) whose lanes curve through the bend.
+    #[serde(default)]
+    pub via: Vec<[f64; 2]>,
 }
 
 /// Seeded scenery along the roads. Every field is optional.
@@ -329,12 +335,7 @@ impl TownSpec {
         self.expand_grids(&mut r).map_err(invalid)?;
         self.apply_nodes(&mut r).map_err(invalid)?;
         for road in &self.roads {
-            r.roads_raw.push((
-                road.from.clone(),
-                road.to.clone(),
-                road.props.clone(),
-                road.crosswalks_at.clone(),
-            ));
+            self.push_road(&mut r, road).map_err(invalid)?;
         }
         let roads = self.resolve_roads(&mut r).map_err(invalid)?;
         check_stop_from(&r).map_err(invalid)?;
@@ -432,6 +433,68 @@ impl TownSpec {
                     ));
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// One `[[roads]]` entry: as it is, or, with `via` points, as straight pieces joined at new
+    /// bend nodes; its crosswalks go to the piece they fall on, at the fraction there.
+    fn push_road(&self, r: &mut Resolving, road: &RoadSpec) -> Result<(), String> {
+        if road.via.is_empty() {
+            r.roads_raw.push((
+                road.from.clone(),
+                road.to.clone(),
+                road.props.clone(),
+                road.crosswalks_at.clone(),
+            ));
+            return Ok(());
+        }
+        let at = |id: &str| {
+            r.index
+                .get(id)
+                .map(|&i| r.nodes[i].at)
+                .ok_or_else(|| format!("road {}-{} names unknown node {id}", road.from, road.to))
+        };
+        let mut points = vec![at(&road.from)?];
+        points.extend(road.via.iter().copied());
+        points.push(at(&road.to)?);
+        let mut ids = vec![road.from.clone()];
+        for (k, p) in road.via.iter().enumerate() {
+            let id = format!("{}~{}~{}", road.from, road.to, k + 1);
+            if r.index.insert(id.clone(), r.nodes.len()).is_some() {
+                return Err(format!("node {id} (a via point) is defined twice"));
+            }
+            r.nodes.push(ResolvedNode {
+                id: id.clone(),
+                at: *p,
+                control: Control::None,
+                stop_from: vec![],
+                signal: self.signal_defaults,
+            });
+            ids.push(id);
+        }
+        ids.push(road.to.clone());
+        let lengths: Vec<f64> = points
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .collect();
+        let total: f64 = lengths.iter().sum();
+        let mut start = 0.0;
+        for (k, len) in lengths.iter().enumerate() {
+            let crosswalks: Vec<f64> = road
+                .crosswalks_at
+                .iter()
+                .map(|f| f * total - start)
+                .filter(|d| (0.0..*len).contains(d))
+                .map(|d| d / len)
+                .collect();
+            r.roads_raw.push((
+                ids[k].clone(),
+                ids[k + 1].clone(),
+                road.props.clone(),
+                crosswalks,
+            ));
+            start += len;
         }
         Ok(())
     }

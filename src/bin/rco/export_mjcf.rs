@@ -10,7 +10,7 @@ use rco::stage::test_track;
 
 #[derive(clap::Args, Debug)]
 pub struct ExportMjcfArgs {
-    /// The world: a town (`downtown`, `suburb`, `arterial`, or a town .toml), `test_track` or `proving_ground`.
+    /// The world: a built-in town (`rco towns`) or a town .toml, `test_track` or `proving_ground`.
     #[arg(long, default_value = "downtown")]
     town: String,
     /// Weather of the exported town.

@@ -34,7 +34,7 @@ pub fn towns(args: &TownsArgs) -> anyhow::Result<()> {
     }
     for r in &rows {
         println!(
-            "{:9} {:5} km lanes, {} junctions ({} signals, {} stop signs), {} crosswalks, {} buildings, {} trees, {} parked cars",
+            "{:10} {:5} km lanes, {} junctions ({} signals, {} stop signs), {} crosswalks, {} buildings, {} trees, {} parked cars",
             r["name"].as_str().unwrap_or(""),
             r["lane_km"],
             r["junctions"],

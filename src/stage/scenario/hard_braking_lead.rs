@@ -12,7 +12,7 @@ use crate::town::network::v2;
 use crate::traffic::{EmergencyStop, Motion, ScenarioOrders, Traffic};
 
 /// How far ahead of the ego the lead joins the route (m).
-const SPAWN_AHEAD_M: f64 = 30.0;
+const SPAWN_AHEAD_M: f64 = 40.0;
 /// The lead's speed as a share of the ego's, so the ego closes up on it.
 const LEAD_SPEED_SHARE: f64 = 0.6;
 /// The most the lead drives before it brakes, whatever the gap (m).
