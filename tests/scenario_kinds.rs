@@ -47,7 +47,7 @@ impl EpisodeSink for ScenarioWatch {
             return;
         };
         let ego = e.observation.ego;
-        if std::env::var_os("RCO_SCENARIO_TRACE").is_some() && e.step % 100 == 0 {
+        if std::env::var_os("RCO_SCENARIO_TRACE").is_some() && e.step.is_multiple_of(100) {
             let names: Vec<String> = world
                 .actors
                 .iter()
