@@ -270,15 +270,19 @@ impl Route {
             .find(|j| j.s_m >= s_m && pred(j))
     }
 
-    /// Whether a car can stand at the kerb at `s_m` clear of the lane: the road has a parking
-    /// strip, or a sidewalk of at least [`KERB_STAND_SIDEWALK_M`] to stand on.
-    fn room_at_kerb(&self, s_m: f64, town: &Town) -> bool {
-        let k = self
-            .plan
+    /// The index of the route piece at route distance `s_m` (the first before the route).
+    pub fn piece_index_at(&self, s_m: f64) -> usize {
+        self.plan
             .piece_s_m
             .iter()
             .rposition(|&s| s <= s_m)
-            .unwrap_or(0);
+            .unwrap_or(0)
+    }
+
+    /// Whether a car can stand at the kerb at `s_m` clear of the lane: the road has a parking
+    /// strip, or a sidewalk of at least [`KERB_STAND_SIDEWALK_M`] to stand on.
+    fn room_at_kerb(&self, s_m: f64, town: &Town) -> bool {
+        let k = self.piece_index_at(s_m);
         let lane = &town.network.lanes[self.plan.pieces[k].lane];
         lane.road.is_some_and(|r| {
             let spec = &town.network.roads[r].spec;
@@ -288,12 +292,7 @@ impl Route {
 
     /// Whether the route point at `s_m` lies on a road lane (not inside a junction).
     pub fn on_road_lane(&self, s_m: f64, town: &Town) -> bool {
-        let k = self
-            .plan
-            .piece_s_m
-            .iter()
-            .rposition(|&s| s <= s_m)
-            .unwrap_or(0);
+        let k = self.piece_index_at(s_m);
         town.network.lanes[self.plan.pieces[k].lane].kind != crate::town::LaneKind::Connector
     }
 

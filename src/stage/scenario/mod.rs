@@ -287,12 +287,7 @@ fn event(traffic: &Traffic, time_s: f64, kind: ScenarioKind, fired: Fired) -> Sc
 /// The route piece at route distance `s_m`: its index, its lane, and the arc length there on
 /// that lane.
 fn piece_at(route: &Route, s_m: f64) -> (usize, usize, f64) {
-    let k = route
-        .plan
-        .piece_s_m
-        .iter()
-        .rposition(|&p| p <= s_m)
-        .unwrap_or(0);
+    let k = route.piece_index_at(s_m);
     let piece = route.plan.pieces[k];
     (
         k,
