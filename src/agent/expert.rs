@@ -110,58 +110,22 @@ impl Agent for Expert {
             }
         };
         // Actors on the route ahead.
-        for a in &world.actors {
-            let (margin, corridor) = match a.class {
-                ObjectClass::Pedestrian => (4.0, 2.3),
-                ObjectClass::Bicycle => (4.0, 2.1),
-                _ => (4.0, 2.0),
-            };
-            let Some(p) =
-                nav.path
-                    .project_between(a.position_m, nav.progress_m - 2.0, nav.progress_m + 60.0)
-            else {
-                continue;
-            };
-            // Crossing actors are taken early: anywhere they will be within the horizon (two
-            // seconds for people and bicycles), sampled every quarter of it.
-            let (s, c) = a.yaw_rad.sin_cos();
-            let horizon = if matches!(a.class, ObjectClass::Pedestrian | ObjectClass::Bicycle) {
-                2.0
-            } else {
-                1.0
-            };
-            let lat = (1..=4)
-                .filter_map(|k| {
-                    let t = horizon * f64::from(k) / 4.0;
-                    let at = [
-                        a.position_m[0] + c * a.speed_mps * t,
-                        a.position_m[1] + s * a.speed_mps * t,
-                    ];
-                    nav.path
-                        .project_between(at, nav.progress_m - 2.0, nav.progress_m + 60.0)
-                        .map(|q| q.lateral_m.abs())
-                })
-                .fold(p.lateral_m.abs(), f64::min);
-            if lat > corridor + a.size_m[1] / 2.0 || p.s_m <= nav.progress_m {
-                continue;
-            }
-            let gap = p.s_m - nav.progress_m - FRONT_BUMPER_M - a.size_m[0] / 2.0;
-            // A person standing beside the lane (at the kerb of a narrow sidewalk) waits for
-            // the car, as walkers do: pass them at a walking pace rather than wait for them.
-            if a.class == ObjectClass::Pedestrian
-                && a.speed_mps < 0.3
-                && p.lateral_m.abs() > BESIDE_LANE_M
-            {
-                if gap < 15.0 && PASSING_MPS < target {
-                    target = PASSING_MPS;
-                    why = (
-                        format!("{} beside the lane", a.name),
-                        actor_reason(a, gap).1,
-                    );
+        for hazard in actor_hazards(&world.actors, nav) {
+            match hazard {
+                ActorHazard::Stop {
+                    gap_m,
+                    margin_m,
+                    why: what,
+                } => {
+                    consider(gap_m, margin_m, what, &mut target, &mut why);
                 }
-                continue;
+                ActorHazard::Pass { why: what } => {
+                    if PASSING_MPS < target {
+                        target = PASSING_MPS;
+                        why = what;
+                    }
+                }
             }
-            consider(gap, margin, actor_reason(a, gap), &mut target, &mut why);
         }
         // Junctions ahead.
         if let Some(j) = nav.junctions.iter().find(|j| {
@@ -261,6 +225,91 @@ impl Agent for Expert {
         }
         action
     }
+}
+
+/// What a road user ahead asks of the expert.
+enum ActorHazard {
+    /// Stand `margin_m` short of a point `gap_m` ahead of the front bumper.
+    Stop {
+        /// Distance to the road user (m).
+        gap_m: f64,
+        /// How far short of it to stand (m).
+        margin_m: f64,
+        /// Why.
+        why: Why,
+    },
+    /// Pass it at [`PASSING_MPS`].
+    Pass {
+        /// Why.
+        why: Why,
+    },
+}
+
+/// The road users on or crossing into the route ahead, and what each asks of the expert.
+fn actor_hazards(
+    actors: &[crate::traffic::ActorState],
+    nav: &super::Navigation,
+) -> Vec<ActorHazard> {
+    let mut out = Vec::new();
+    for a in actors {
+        let (margin, corridor) = match a.class {
+            ObjectClass::Pedestrian => (4.0, 2.3),
+            ObjectClass::Bicycle => (4.0, 2.1),
+            _ => (4.0, 2.0),
+        };
+        let Some(p) =
+            nav.path
+                .project_between(a.position_m, nav.progress_m - 2.0, nav.progress_m + 60.0)
+        else {
+            continue;
+        };
+        // Crossing actors are taken early: anywhere they will be within the horizon (two
+        // seconds for people and bicycles), sampled every quarter of it.
+        let (s, c) = a.yaw_rad.sin_cos();
+        let horizon = if matches!(a.class, ObjectClass::Pedestrian | ObjectClass::Bicycle) {
+            2.0
+        } else {
+            1.0
+        };
+        let lat = (1..=4)
+            .filter_map(|k| {
+                let t = horizon * f64::from(k) / 4.0;
+                let at = [
+                    a.position_m[0] + c * a.speed_mps * t,
+                    a.position_m[1] + s * a.speed_mps * t,
+                ];
+                nav.path
+                    .project_between(at, nav.progress_m - 2.0, nav.progress_m + 60.0)
+                    .map(|q| q.lateral_m.abs())
+            })
+            .fold(p.lateral_m.abs(), f64::min);
+        if lat > corridor + a.size_m[1] / 2.0 || p.s_m <= nav.progress_m {
+            continue;
+        }
+        let gap = p.s_m - nav.progress_m - FRONT_BUMPER_M - a.size_m[0] / 2.0;
+        // A person standing beside the lane (at the kerb of a narrow sidewalk) waits for
+        // the car, as walkers do: pass them at a walking pace rather than wait for them.
+        if a.class == ObjectClass::Pedestrian
+            && a.speed_mps < 0.3
+            && p.lateral_m.abs() > BESIDE_LANE_M
+        {
+            if gap < 15.0 {
+                out.push(ActorHazard::Pass {
+                    why: (
+                        format!("{} beside the lane", a.name),
+                        actor_reason(a, gap).1,
+                    ),
+                });
+            }
+            continue;
+        }
+        out.push(ActorHazard::Stop {
+            gap_m: gap,
+            margin_m: margin,
+            why: actor_reason(a, gap),
+        });
+    }
+    out
 }
 
 /// What the expert says, and why it brakes, when it holds its speed down.
