@@ -22,15 +22,18 @@ const HOLD_S: f64 = 20.0;
 
 /// Sends the runner when the ego is close enough; what happened, if it did.
 pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Option<Fired> {
+    // An ego standing at the line (at a red, in a queue) gives no time to meet it by: wait
+    // until it moves. Checked first: this runs at every physics step until it fires.
+    let ego_speed = m.ego_speed_mps;
+    if ego_speed < 3.0 {
+        return None;
+    }
     let net = &m.town.network;
     let j = m
         .route
         .junction_after(item.at_m, |j| !net.red_crossings(j.connector).is_empty())?;
-    // An ego standing at the line (at a red, in a queue) gives no time to meet it by: wait
-    // until it moves.
-    let ego_speed = m.ego_speed_mps;
     let to_junction = j.s_m - m.progress_m;
-    if ego_speed < 3.0 || to_junction > ego_speed * LEAD_S {
+    if to_junction > ego_speed * LEAD_S {
         return None;
     }
     let &car = item.vehicles.first()?;
