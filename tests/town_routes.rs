@@ -14,8 +14,8 @@ fn builtin_routes_validate_with_lengths_scenarios_and_distinct_conditions() {
     assert!(routes.len() >= 12);
     let mut pairs = BTreeSet::new();
     let mut towns = BTreeSet::new();
-    for (route, _) in &routes {
-        let s = route.summary();
+    for (route, town) in &routes {
+        let s = route.summary(town);
         assert!(
             (500.0..=2000.0).contains(&s.length_m),
             "{}: {} m",

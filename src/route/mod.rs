@@ -1,6 +1,8 @@
 //! Routes: the files of `worlds/routes/`, validated against their town's lane graph and
 //! planned into a centre line with its junctions, weather, daylight, density and scenarios.
 
+pub mod benchmark;
+pub mod generate;
 pub mod plan;
 pub mod spec;
 
@@ -111,8 +113,14 @@ pub enum LoadRouteError {
     #[error(transparent)]
     Invalid(#[from] RouteError),
     /// No such route.
-    #[error("no route {0:?} (built in: {1}; or give a path to a .toml file)")]
+    #[error(
+        "no route {0:?} (built in: {1}; a benchmark's routes: `rco routes --benchmark NAME`; \
+         or give a path to a .toml file)"
+    )]
     Unknown(String, String),
+    /// No such benchmark.
+    #[error("no benchmark {0:?} (there are: {1})")]
+    UnknownBenchmark(String, String),
 }
 
 /// A loaded, validated route with its town.
@@ -145,6 +153,16 @@ pub struct RouteSummary {
     pub scenarios: Vec<ScenarioKind>,
     /// Junctions passed.
     pub junctions: usize,
+    /// Junctions the route enters at a signal.
+    pub signal_approaches: usize,
+    /// Junctions the route enters at a stop sign.
+    pub stop_approaches: usize,
+    /// Crosswalks over the route's lanes.
+    pub crosswalks: usize,
+    /// The deficit classes the route exercises, each an object that matters to its drive: a
+    /// signal it enters a junction at, a stop sign on its own approach, a pedestrian or a
+    /// bicycle one of its scenarios sends across its path.
+    pub exercises: Vec<crate::deficit::DeficitClass>,
     /// Description.
     pub description: String,
 }
@@ -188,6 +206,16 @@ impl Route {
     pub fn source(id_or_path: &str) -> Result<(String, String), LoadRouteError> {
         if let Some((id, text)) = BUILTIN_ROUTES.iter().find(|(i, _)| *i == id_or_path) {
             return Ok((format!("worlds/routes/{id}.toml"), (*text).to_owned()));
+        }
+        if let Some((name, _)) = benchmark::BENCHMARKS
+            .iter()
+            .find(|(_, routes)| routes.iter().any(|(i, _)| *i == id_or_path))
+            && let Some(text) = benchmark::find(id_or_path)
+        {
+            return Ok((
+                format!("worlds/benchmarks/{name}/{id_or_path}.toml"),
+                text.to_owned(),
+            ));
         }
         if id_or_path.ends_with(".toml") {
             let text =
@@ -417,8 +445,42 @@ impl Route {
         Ok(())
     }
 
-    /// The summary line of `rco routes`.
-    pub fn summary(&self) -> RouteSummary {
+    /// The summary line of `rco routes`; `town` is the route's own.
+    pub fn summary(&self, town: &Town) -> RouteSummary {
+        use crate::deficit::DeficitClass;
+        let net = &town.network;
+        let entered_at = |want: fn(&EndControl) -> bool| {
+            self.plan
+                .junctions
+                .iter()
+                .filter(|j| want(&net.lanes[j.incoming_lane].end_control))
+                .count()
+        };
+        let signal_approaches = entered_at(|c| matches!(c, EndControl::Signal { .. }));
+        let stop_approaches = entered_at(|c| matches!(c, EndControl::Stop { .. }));
+        let mut lanes: Vec<usize> = self.plan.pieces.iter().map(|p| p.lane).collect();
+        lanes.dedup();
+        let crosswalks = lanes.iter().map(|&l| net.lanes[l].crosswalks.len()).sum();
+        let staged =
+            |kinds: &[ScenarioKind]| self.spec.scenarios.iter().any(|s| kinds.contains(&s.kind));
+        let exercises = [
+            (signal_approaches > 0, DeficitClass::TrafficLight),
+            (stop_approaches > 0, DeficitClass::StopSign),
+            (
+                staged(&[
+                    ScenarioKind::DynamicObjectCrossing,
+                    ScenarioKind::PedestrianAtTurn,
+                ]),
+                DeficitClass::Pedestrian,
+            ),
+            (
+                staged(&[ScenarioKind::CyclistCrossing]),
+                DeficitClass::Bicycle,
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(yes, class)| yes.then_some(class))
+        .collect();
         RouteSummary {
             id: self.spec.id.clone(),
             town: self.spec.town.clone(),
@@ -428,6 +490,10 @@ impl Route {
             density: self.spec.density,
             scenarios: self.spec.scenarios.iter().map(|s| s.kind).collect(),
             junctions: self.plan.junctions.len(),
+            signal_approaches,
+            stop_approaches,
+            crosswalks,
+            exercises,
             description: self.spec.description.clone(),
         }
     }
@@ -465,28 +531,5 @@ fn town_beside(route_origin: &str, town: &str) -> String {
 /// # Errors
 /// The first route that fails.
 pub fn builtin_routes() -> Result<Vec<(Route, std::sync::Arc<Town>)>, LoadRouteError> {
-    let mut towns: std::collections::BTreeMap<String, std::sync::Arc<Town>> = Default::default();
-    let mut out = Vec::new();
-    for (id, _) in BUILTIN_ROUTES {
-        let (origin, text) = Route::source(id)?;
-        let spec: RouteSpec = toml::from_str(&text).map_err(|e| LoadRouteError::Parse {
-            path: origin.clone(),
-            message: e.to_string(),
-        })?;
-        let town = match towns.get(&spec.town) {
-            Some(t) => t.clone(),
-            None => {
-                let t = std::sync::Arc::new(Town::load(&spec.town).map_err(|source| {
-                    LoadRouteError::Town {
-                        path: origin.clone(),
-                        source,
-                    }
-                })?);
-                towns.insert(spec.town.clone(), t.clone());
-                t
-            }
-        };
-        out.push((Route::from_text(&origin, &text, &town)?, town));
-    }
-    Ok(out)
+    benchmark::load_all(&BUILTIN_ROUTES, "worlds/routes")
 }

@@ -104,6 +104,7 @@ fn a_crossing_cyclist_that_hits_a_standing_car_stops_and_then_leaves() {
             s_m: 0.0,
             speed_mps: 5.0,
             held_since_s: None,
+            leaves_at_end: false,
         },
     );
     let body = traffic.actors[bike].body;

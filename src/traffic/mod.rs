@@ -105,6 +105,9 @@ pub enum Motion {
         /// Since when it has stood against the ego after running into it (s); `None` while
         /// it moves (`traffic/contact.rs`).
         held_since_s: Option<f64>,
+        /// Whether it leaves the world once it reaches the path's end (a cyclist whose
+        /// crossing ends on a road, where it would stand in the way of whoever comes next).
+        leaves_at_end: bool,
     },
     /// Standing at a pose (scenario occluders).
     Parked {

@@ -98,17 +98,25 @@ impl Traffic {
         self.react_to_ego_contact(sim, ego, t);
         let net = &self.town.network;
         for a in &mut self.actors {
-            match &mut a.motion {
-                Motion::Drive(d) => driver::integrate(d, net, dt),
+            let finished = match &mut a.motion {
+                Motion::Drive(d) => {
+                    driver::integrate(d, net, dt);
+                    false
+                }
                 Motion::Scripted {
                     s_m,
                     speed_mps,
                     path,
                     held_since_s: None,
+                    leaves_at_end,
                 } => {
                     *s_m = (*s_m + *speed_mps * dt).min(path.length_m());
+                    *leaves_at_end && *s_m >= path.length_m()
                 }
-                _ => {}
+                _ => false,
+            };
+            if finished {
+                a.motion = Motion::Inactive;
             }
         }
         self.refresh_poses();
@@ -243,6 +251,7 @@ impl Traffic {
                 s_m,
                 speed_mps,
                 held_since_s,
+                ..
             } => {
                 let p = path.point_at(*s_m);
                 let q = path.point_at(*s_m + 0.3);

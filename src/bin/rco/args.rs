@@ -6,7 +6,7 @@ use clap::{Parser, Subcommand};
 
 use crate::{
     bench_loop, bench_sim, bench_traffic, dataset, dynamics, eval_vlm, export_mjcf, gym_serve,
-    render, routes, run, schemas, suite, towns, track,
+    make_route, render, routes, run, schemas, suite, towns, track,
 };
 
 #[derive(Parser, Debug)]
@@ -40,6 +40,9 @@ pub enum Command {
     Towns(towns::TownsArgs),
     /// List the routes (all built in, validated against their towns).
     Routes(routes::RoutesArgs),
+    /// Generate a route file: a seeded walk over a town's lane graph with scenarios placed
+    /// where the route can stage them.
+    MakeRoute(make_route::MakeRouteArgs),
     /// Write a world's MJCF (with the files it includes beside it) for stock MuJoCo tools.
     ExportMjcf(export_mjcf::ExportMjcfArgs),
     /// DriveLM-Deficit-style datasets: build by driving the expert, convert DriveLM-CARLA.
@@ -69,6 +72,7 @@ impl Command {
             Self::Schemas => schemas::schemas(),
             Self::Towns(a) => towns::towns(&a),
             Self::Routes(a) => routes::routes(&a),
+            Self::MakeRoute(a) => make_route::make_route(&a),
             Self::ExportMjcf(a) => export_mjcf::export_mjcf(&a),
             Self::Dataset(a) => dataset::dataset(a),
             Self::EvalVlm(a) => eval_vlm::eval_vlm(a),

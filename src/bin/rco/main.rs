@@ -12,6 +12,7 @@ mod eval_vlm;
 mod export_mjcf;
 mod gym_serve;
 mod interrupt;
+mod make_route;
 mod render;
 mod routes;
 mod run;

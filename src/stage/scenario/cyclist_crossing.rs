@@ -1,5 +1,6 @@
 //! `cyclist_crossing`: at the first junction after the scenario's distance, a cyclist crosses
-//! the ego's path from the right at 5 m/s, timed to arrive with the ego.
+//! the ego's path from the right at 5 m/s, timed to arrive with the ego, and leaves the world
+//! at the far side (where it would otherwise stand in the road).
 
 use super::{Item, Moment, route_pose};
 use crate::town::network::v2;
@@ -41,6 +42,7 @@ pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Opt
                 s_m: 0.0,
                 speed_mps: 5.0,
                 held_since_s: None,
+                leaves_at_end: true,
             },
         );
         return Some(format!("cyclist crosses junction {}", node.spec.id));

@@ -43,6 +43,7 @@ pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Opt
                 s_m: 0.0,
                 speed_mps: 1.8,
                 held_since_s: None,
+                leaves_at_end: false,
             },
         );
         return Some(format!(

@@ -57,6 +57,7 @@ pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Opt
             s_m: 0.0,
             speed_mps: pace,
             held_since_s: None,
+            leaves_at_end: false,
         },
     );
     Some(Fired::new(
