@@ -245,13 +245,13 @@ fn the_expert_drives_every_bench36_route_on_three_seeds() {
                         "{id} seed {seed}: RC {:.1} IS {:.3} ({}, {:.0} s)",
                         r.route_completion, r.infraction_score, r.status, r.game_time_s
                     );
-                    if r.route_completion < 95.0 || r.infraction_score < 0.9 {
-                        if let Ok(mut f) = failures.lock() {
-                            f.push(format!(
-                                "{id} seed {seed}: RC {:.1} IS {:.3} {:?}",
-                                r.route_completion, r.infraction_score, r.infractions
-                            ));
-                        }
+                    if (r.route_completion < 95.0 || r.infraction_score < 0.9)
+                        && let Ok(mut f) = failures.lock()
+                    {
+                        f.push(format!(
+                            "{id} seed {seed}: RC {:.1} IS {:.3} {:?}",
+                            r.route_completion, r.infraction_score, r.infractions
+                        ));
                     }
                 }
             });

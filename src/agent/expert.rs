@@ -71,6 +71,12 @@ const DECEL_MPS2: f64 = 2.5;
 /// A standing person this far from the route's centre line (m) is beside a 3 m lane, not in it.
 const BESIDE_LANE_M: f64 = 1.6;
 
+/// A car beside the lane, pointing toward it, slower than this (m/s), within this far to the
+/// side (m) and this far ahead (m) is passed at the passing speed (`nosing_out`).
+const NOSING_OUT_MAX_MPS: f64 = 4.0;
+const NOSING_OUT_LATERAL_M: f64 = 8.0;
+const NOSING_OUT_AHEAD_M: f64 = 40.0;
+
 /// The speed at which the expert passes a person standing beside its lane (m/s).
 const PASSING_MPS: f64 = 3.0;
 
@@ -264,26 +270,36 @@ fn actor_hazards(
             continue;
         };
         // Crossing actors are taken early: anywhere they will be within the horizon (two
-        // seconds for people and bicycles), sampled every quarter of it.
+        // seconds for people and bicycles, one and a half for vehicles), sampled every
+        // quarter of it, by their centre and by their front (the corner of a car pulling out
+        // from the kerb reaches the lane well before its centre does).
         let (s, c) = a.yaw_rad.sin_cos();
         let horizon = if matches!(a.class, ObjectClass::Pedestrian | ObjectClass::Bicycle) {
             2.0
         } else {
-            1.0
+            1.5
         };
-        let lat = (1..=4)
-            .filter_map(|k| {
+        let front = a.size_m[0] / 2.0;
+        let lat = (0..=4)
+            .flat_map(|k| {
                 let t = horizon * f64::from(k) / 4.0;
-                let at = [
-                    a.position_m[0] + c * a.speed_mps * t,
-                    a.position_m[1] + s * a.speed_mps * t,
-                ];
+                [0.0, front].map(|ahead| {
+                    [
+                        a.position_m[0] + c * (a.speed_mps * t + ahead),
+                        a.position_m[1] + s * (a.speed_mps * t + ahead),
+                    ]
+                })
+            })
+            .filter_map(|at| {
                 nav.path
                     .project_between(at, nav.progress_m - 2.0, nav.progress_m + 60.0)
                     .map(|q| q.lateral_m.abs())
             })
             .fold(p.lateral_m.abs(), f64::min);
         if lat > corridor + a.size_m[1] / 2.0 || p.s_m <= nav.progress_m {
+            if let Some(hazard) = nosing_out(a, nav, p.lateral_m, p.s_m) {
+                out.push(hazard);
+            }
             continue;
         }
         let gap = p.s_m - nav.progress_m - FRONT_BUMPER_M - a.size_m[0] / 2.0;
@@ -310,6 +326,41 @@ fn actor_hazards(
         });
     }
     out
+}
+
+/// A slow car beside the lane ahead that points toward it (a parked car pulling out from the
+/// kerb, which may stop and go again just as the ego arrives): passed at the passing speed,
+/// so that the ego can still stop if it comes on.
+fn nosing_out(
+    a: &crate::traffic::ActorState,
+    nav: &super::Navigation,
+    lateral_m: f64,
+    s_m: f64,
+) -> Option<ActorHazard> {
+    if matches!(a.class, ObjectClass::Pedestrian | ObjectClass::Bicycle)
+        || a.speed_mps > NOSING_OUT_MAX_MPS
+        || lateral_m.abs() > NOSING_OUT_LATERAL_M
+    {
+        return None;
+    }
+    let gap = s_m - nav.progress_m - FRONT_BUMPER_M - a.size_m[0] / 2.0;
+    if !(0.0..NOSING_OUT_AHEAD_M).contains(&gap) {
+        return None;
+    }
+    let (s, c) = a.yaw_rad.sin_cos();
+    let nose = [a.position_m[0] + c * 2.0, a.position_m[1] + s * 2.0];
+    let q = nav
+        .path
+        .project_between(nose, nav.progress_m - 2.0, nav.progress_m + 60.0)?;
+    // Two metres along its heading bring it 0.2–1.4 m closer: 6°–45° toward it (a car
+    // pointing straight at the route, waiting at a side street's line, is not pulling out).
+    let closer = lateral_m.abs() - q.lateral_m.abs();
+    (0.2..1.4).contains(&closer).then(|| ActorHazard::Pass {
+        why: (
+            format!("{} nosing out toward the lane", a.name),
+            actor_reason(a, gap).1,
+        ),
+    })
 }
 
 /// What the expert says, and why it brakes, when it holds its speed down.

@@ -76,13 +76,14 @@ pub fn files(name: &str) -> Result<&'static [(&'static str, &'static str)], Load
         })
 }
 
-/// The embedded file of a benchmark route id, from any benchmark.
-pub fn find(id: &str) -> Option<&'static str> {
-    BENCHMARKS
-        .iter()
-        .flat_map(|(_, routes)| routes.iter())
-        .find(|(i, _)| *i == id)
-        .map(|(_, text)| *text)
+/// The benchmark holding route `id` and the route's embedded file.
+pub fn find(id: &str) -> Option<(&'static str, &'static str)> {
+    BENCHMARKS.iter().find_map(|(name, routes)| {
+        routes
+            .iter()
+            .find(|(i, _)| *i == id)
+            .map(|(_, text)| (*name, *text))
+    })
 }
 
 /// Loads embedded routes, each with its town (each town loaded once).

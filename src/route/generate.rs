@@ -330,7 +330,7 @@ fn permutations(items: &mut [ScenarioKind]) -> Vec<Vec<ScenarioKind>> {
         }
         go(k - 1, items, out);
         for i in 0..k - 1 {
-            if k % 2 == 0 {
+            if k.is_multiple_of(2) {
                 items.swap(i, k - 1);
             } else {
                 items.swap(0, k - 1);
@@ -436,36 +436,20 @@ fn candidates(route: &Route, town: &Town, kind: ScenarioKind) -> Vec<(f64, f64)>
 
 /// One line on a generated route: its length and what it passes.
 fn describe(route: &Route, town: &Town) -> String {
-    let net = &town.network;
     let js = &route.plan.junctions;
     let count = |t: Turn| js.iter().filter(|j| j.turn == t).count();
-    let signals = js
-        .iter()
-        .filter(|j| {
-            matches!(
-                net.lanes[j.incoming_lane].end_control,
-                EndControl::Signal { .. }
-            )
-        })
-        .count();
-    let stops = js
-        .iter()
-        .filter(|j| {
-            matches!(
-                net.lanes[j.incoming_lane].end_control,
-                EndControl::Stop { .. }
-            )
-        })
-        .count();
+    let summary = route.summary(town);
     format!(
         "A generated {:.2} km walk through {}: {} junctions ({} left, {} right, {} straight), \
-         {signals} at a signal, {stops} at a stop sign.",
+         {} at a signal, {} at a stop sign.",
         route.plan.length_m() / 1000.0,
         town.name(),
         js.len(),
         count(Turn::Left),
         count(Turn::Right),
         count(Turn::Straight),
+        summary.signal_approaches,
+        summary.stop_approaches,
     )
 }
 

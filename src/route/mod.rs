@@ -207,11 +207,7 @@ impl Route {
         if let Some((id, text)) = BUILTIN_ROUTES.iter().find(|(i, _)| *i == id_or_path) {
             return Ok((format!("worlds/routes/{id}.toml"), (*text).to_owned()));
         }
-        if let Some((name, _)) = benchmark::BENCHMARKS
-            .iter()
-            .find(|(_, routes)| routes.iter().any(|(i, _)| *i == id_or_path))
-            && let Some(text) = benchmark::find(id_or_path)
-        {
+        if let Some((name, text)) = benchmark::find(id_or_path) {
             return Ok((
                 format!("worlds/benchmarks/{name}/{id_or_path}.toml"),
                 text.to_owned(),

@@ -80,6 +80,8 @@ pub struct RouteSet {
 pub enum Benchmark {
     /// The thirteen built-in routes (`rco routes`), in their order.
     Builtin,
+    /// The 36 routes of `bench36` (`rco routes --benchmark bench36`), in their order.
+    Bench36,
 }
 
 impl Benchmark {
@@ -87,6 +89,10 @@ impl Benchmark {
     pub fn routes(self) -> Vec<String> {
         match self {
             Self::Builtin => crate::route::BUILTIN_ROUTES
+                .iter()
+                .map(|(id, _)| (*id).to_owned())
+                .collect(),
+            Self::Bench36 => crate::route::benchmark::BENCH36
                 .iter()
                 .map(|(id, _)| (*id).to_owned())
                 .collect(),

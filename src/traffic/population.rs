@@ -248,7 +248,7 @@ impl Traffic {
 
     /// Puts an actor in motion (scenarios).
     pub fn activate(&mut self, actor: usize, motion: Motion) {
-        self.stuck.exempt(actor);
+        self.stuck.be_patient_with(actor);
         if let Some(a) = self.actors.get_mut(actor) {
             a.motion = motion;
         }

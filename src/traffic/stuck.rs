@@ -6,8 +6,13 @@
 //! ego's lane that stops for the ego's body, the ego waiting for that NPC) stand until the
 //! route ends; with it the wait costs 90 s, inside the leaderboard's 180 s agent-blocked rule.
 //!
-//! Scenario actors ([`super::Traffic::activate`]) are never removed. Removed drivers are not
-//! replaced, as in CARLA's leaderboard 1.0; every removal is reported with its time.
+//! Scenario drivers ([`super::Traffic::activate`]) are given longer, [`SCENARIO_STUCK_AFTER_S`]:
+//! no scenario's act stands that long (the longest designed hold is a hard-braking lead's 5 s),
+//! so one standing longer has finished its act and blocks the route like any other (a lead
+//! vehicle that waits for ever to turn left across three lanes of oncoming traffic). It is
+//! still removed before the leaderboard's 180 s agent-blocked rule would end the ego's route.
+//! Removed drivers are not replaced, as in CARLA's leaderboard 1.0; every removal is reported
+//! with its time.
 
 use serde::Serialize;
 
@@ -18,6 +23,8 @@ use crate::town::network::{EndControl, LightState};
 pub const STOPPED_SPEED_MPS: f64 = 0.8;
 /// A driver standing this long is stuck (s), CARLA's `BLOCKED_TIME_THRESHOLD`.
 pub const STUCK_AFTER_S: f64 = 90.0;
+/// A scenario's driver standing this long is stuck (s).
+pub const SCENARIO_STUCK_AFTER_S: f64 = 120.0;
 /// The least time between two removals (s), CARLA's `DELTA_TIME_BETWEEN_DESTRUCTIONS`.
 pub const BETWEEN_REMOVALS_S: f64 = 10.0;
 
@@ -48,19 +55,19 @@ pub(super) struct DriverIdle {
 pub(super) struct StuckWatch {
     /// Per actor: since when it has stood (s), while it is a watched driver.
     idle_since_s: Vec<Option<f64>>,
-    /// Per actor: scenario actors, never removed.
-    exempt: Vec<bool>,
+    /// Per actor: scenario actors, stuck only after [`SCENARIO_STUCK_AFTER_S`].
+    patient: Vec<bool>,
     last_removal_s: Option<f64>,
     removed: Vec<StuckRemoval>,
 }
 
 impl StuckWatch {
-    /// Never removes `actor` (a scenario's).
-    pub fn exempt(&mut self, actor: usize) {
-        if self.exempt.len() <= actor {
-            self.exempt.resize(actor + 1, false);
+    /// Gives `actor` (a scenario's) [`SCENARIO_STUCK_AFTER_S`] before it counts as stuck.
+    pub fn be_patient_with(&mut self, actor: usize) {
+        if self.patient.len() <= actor {
+            self.patient.resize(actor + 1, false);
         }
-        self.exempt[actor] = true;
+        self.patient[actor] = true;
     }
 
     /// The removals so far.
@@ -73,11 +80,9 @@ impl StuckWatch {
     /// their clock.
     pub fn update(&mut self, t_s: f64, drivers: &[DriverIdle]) -> Option<usize> {
         let mut seen = vec![false; self.idle_since_s.len()];
+        // The driver idle longest among those past their threshold.
         let mut oldest: Option<(usize, f64)> = None;
         for d in drivers {
-            if self.exempt.get(d.actor).copied().unwrap_or(false) {
-                continue;
-            }
             if self.idle_since_s.len() <= d.actor {
                 self.idle_since_s.resize(d.actor + 1, None);
                 seen.resize(d.actor + 1, false);
@@ -87,7 +92,13 @@ impl StuckWatch {
             if d.speed_mps > STOPPED_SPEED_MPS || d.at_non_green_signal {
                 *since = t_s;
             }
-            if oldest.is_none_or(|(_, s)| *since < s) {
+            let patient = self.patient.get(d.actor).copied().unwrap_or(false);
+            let after = if patient {
+                SCENARIO_STUCK_AFTER_S
+            } else {
+                STUCK_AFTER_S
+            };
+            if t_s - *since >= after && oldest.is_none_or(|(_, s)| *since < s) {
                 oldest = Some((d.actor, *since));
             }
         }
@@ -96,11 +107,11 @@ impl StuckWatch {
                 *clock = None;
             }
         }
-        let (actor, since) = oldest?;
+        let (actor, _) = oldest?;
         let spaced = self
             .last_removal_s
             .is_none_or(|last| t_s - last >= BETWEEN_REMOVALS_S);
-        (t_s - since >= STUCK_AFTER_S && spaced).then_some(actor)
+        spaced.then_some(actor)
     }
 
     /// Records that `actor` (named `name`) was removed at `t_s`.

@@ -53,17 +53,19 @@ fn the_longest_idle_goes_first_and_removals_are_ten_seconds_apart() {
 }
 
 #[test]
-fn scenario_actors_and_drivers_that_left_keep_no_clock() {
+fn scenario_drivers_wait_longer_and_drivers_that_left_keep_no_clock() {
     let mut w = StuckWatch::default();
-    w.exempt(4);
+    w.be_patient_with(4);
     w.update(0.0, &[idle(4, 0.0), idle(5, 0.0)]);
     assert_eq!(
-        w.update(200.0, &[idle(4, 0.0)]),
+        w.update(100.0, &[idle(4, 0.0)]),
         None,
-        "5 left; 4 is exempt"
+        "5 left; 4 is a scenario's: 100 s is not yet stuck"
     );
-    assert_eq!(w.update(250.0, &[idle(5, 0.0)]), None, "5 starts afresh");
-    assert_eq!(w.update(340.0, &[idle(5, 0.0)]), Some(5));
+    assert_eq!(w.update(120.0, &[idle(4, 0.0)]), Some(4), "120 s is");
+    w.update(130.0, &[idle(5, 0.0)]);
+    assert_eq!(w.update(200.0, &[idle(5, 0.0)]), None, "5 starts afresh");
+    assert_eq!(w.update(220.0, &[idle(5, 0.0)]), Some(5));
 }
 
 /// A background driver sent down a lane toward the ego parked on it stops behind the ego and
