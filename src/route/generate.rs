@@ -11,9 +11,10 @@ use rand::SeedableRng as _;
 
 use super::spec::{Command, RouteSpec, ScenarioKind, ScenarioSpec, Waypoint};
 use super::{LoadRouteError, Route};
+use crate::dataset::questions::token;
 use crate::kinds::atmosphere::{Daylight, Weather};
+use crate::town::Town;
 use crate::town::network::{LaneKind, Network, Turn};
-use crate::town::{EndControl, Town};
 use crate::traffic::Density;
 
 /// What to generate.
@@ -387,10 +388,9 @@ fn accepts(
     kind: ScenarioKind,
     at_m: f64,
 ) -> bool {
-    let mut trial = route.clone();
-    trial.spec.scenarios = placed.iter().map(|p| p.0.clone()).collect();
-    trial.spec.scenarios.push(ScenarioSpec { kind, at_m });
-    trial.check_scenarios(town).is_ok()
+    let mut trial: Vec<ScenarioSpec> = placed.iter().map(|p| p.0.clone()).collect();
+    trial.push(ScenarioSpec { kind, at_m });
+    route.check_scenarios(&trial, town).is_ok()
 }
 
 /// The (at_m, place) pairs a kind could take: for the kinds staged at a junction, just after
@@ -399,22 +399,7 @@ fn accepts(
 fn candidates(route: &Route, town: &Town, kind: ScenarioKind) -> Vec<(f64, f64)> {
     let net = &town.network;
     let length = route.plan.length_m();
-    let junction_kind: Option<fn(&Network, &super::RouteJunction) -> bool> = match kind {
-        ScenarioKind::CyclistCrossing => Some(|_, _| true),
-        ScenarioKind::RedLight => Some(|net, j| {
-            matches!(
-                net.lanes[j.incoming_lane].end_control,
-                EndControl::Signal { .. }
-            )
-        }),
-        ScenarioKind::RedLightRunner => Some(|net, j| !net.red_crossings(j.connector).is_empty()),
-        ScenarioKind::PedestrianAtTurn => Some(|_, j| matches!(j.turn, Turn::Left | Turn::Right)),
-        ScenarioKind::StopCrossTraffic => {
-            Some(|net, j| net.stop_signs.iter().any(|s| s.node == j.node))
-        }
-        _ => None,
-    };
-    let Some(qualifies) = junction_kind else {
+    if !kind.is_staged_at_junction() {
         let mut out = Vec::new();
         let mut s = FIRST_SCENARIO_M;
         while s < length {
@@ -422,11 +407,11 @@ fn candidates(route: &Route, town: &Town, kind: ScenarioKind) -> Vec<(f64, f64)>
             s += 10.0;
         }
         return out;
-    };
+    }
     let js = &route.plan.junctions;
     js.iter()
         .enumerate()
-        .filter(|(_, j)| j.s_m >= FIRST_SCENARIO_M && qualifies(net, j))
+        .filter(|(_, j)| j.s_m >= FIRST_SCENARIO_M && super::stages_at(kind, net, j))
         .map(|(i, j)| {
             let after_previous = if i == 0 { 0.0 } else { js[i - 1].s_m + 2.0 };
             ((j.s_m - JUNCTION_LEAD_M).max(after_previous).round(), j.s_m)
@@ -464,9 +449,9 @@ pub fn header(opts: &GenerateOptions) -> String {
         opts.length_m,
         kinds.join(","),
         opts.id,
-        snake(&opts.weather),
-        snake(&opts.daylight),
-        snake(&opts.density),
+        token(&opts.weather),
+        token(&opts.daylight),
+        token(&opts.density),
     )
 }
 
@@ -477,16 +462,16 @@ pub fn to_toml(spec: &RouteSpec, header: &str) -> String {
     let _ = writeln!(out, "id = {:?}", spec.id);
     let _ = writeln!(out, "town = {:?}", spec.town);
     let _ = writeln!(out, "description = {:?}", spec.description);
-    let _ = writeln!(out, "weather = {:?}", snake(&spec.weather));
-    let _ = writeln!(out, "daylight = {:?}", snake(&spec.daylight));
-    let _ = writeln!(out, "density = {:?}", snake(&spec.density));
+    let _ = writeln!(out, "weather = {:?}", token(&spec.weather));
+    let _ = writeln!(out, "daylight = {:?}", token(&spec.daylight));
+    let _ = writeln!(out, "density = {:?}", token(&spec.density));
     if let Some(n) = spec.scenario_index {
         let _ = writeln!(out, "scenario_index = {n}");
     }
     for w in &spec.waypoints {
         let _ = writeln!(out, "\n[[waypoints]]\nat = [{}, {}]", w.at[0], w.at[1]);
         if w.command != Command::FollowLane {
-            let _ = writeln!(out, "command = {:?}", snake(&w.command));
+            let _ = writeln!(out, "command = {:?}", token(&w.command));
         }
     }
     for s in &spec.scenarios {
@@ -498,12 +483,4 @@ pub fn to_toml(spec: &RouteSpec, header: &str) -> String {
         );
     }
     out
-}
-
-/// The snake-case name a route file uses for an enum value: its serde form.
-fn snake<T: serde::Serialize>(value: &T) -> String {
-    serde_json::to_value(value)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_owned))
-        .unwrap_or_default()
 }

@@ -11,7 +11,7 @@ use serde::Serialize;
 pub use plan::{RouteError, RouteJunction, RoutePlan};
 pub use spec::{Command, RouteSpec, ScenarioKind, ScenarioSpec, Waypoint};
 
-use crate::town::network::Turn;
+use crate::town::network::{Network, Turn};
 use crate::town::{EndControl, Town, TownSpecError};
 
 /// The routes that ship with rco, embedded so the binary runs from anywhere.
@@ -195,7 +195,7 @@ impl Route {
             spec,
             plan,
         };
-        route.check_scenarios(town)?;
+        route.check_scenarios(&route.spec.scenarios, town)?;
         Ok(route)
     }
 
@@ -294,6 +294,17 @@ impl Route {
             .find(|j| j.s_m >= s_m && pred(j))
     }
 
+    /// The junction a junction kind of scenario is staged at: the first at or after its
+    /// `at_m` that [`stages_at`] accepts (`None` for the other kinds).
+    pub fn staging_junction(
+        &self,
+        kind: ScenarioKind,
+        at_m: f64,
+        net: &Network,
+    ) -> Option<RouteJunction> {
+        self.junction_after(at_m, |j| stages_at(kind, net, j))
+    }
+
     /// The index of the route piece at route distance `s_m` (the first before the route).
     pub fn piece_index_at(&self, s_m: f64) -> usize {
         self.plan
@@ -320,20 +331,18 @@ impl Route {
         town.network.lanes[self.plan.pieces[k].lane].kind != crate::town::LaneKind::Connector
     }
 
-    fn check_scenarios(&self, town: &Town) -> Result<(), RouteError> {
+    /// Checks `scenarios` (the file's, or a generator's trial) against the route and town.
+    fn check_scenarios(&self, scenarios: &[ScenarioSpec], town: &Town) -> Result<(), RouteError> {
         let net = &town.network;
-        if self.spec.scenarios.len() > MAX_SCENARIOS {
+        if scenarios.len() > MAX_SCENARIOS {
             return Err(RouteError {
                 path: self.origin.clone(),
                 place: "the route".into(),
-                message: format!(
-                    "has {} scenarios: at most {MAX_SCENARIOS}",
-                    self.spec.scenarios.len()
-                ),
+                message: format!("has {} scenarios: at most {MAX_SCENARIOS}", scenarios.len()),
             });
         }
         let length = self.plan.length_m();
-        for (k, sc) in self.spec.scenarios.iter().enumerate() {
+        for (k, sc) in scenarios.iter().enumerate() {
             let bad = |message: String| RouteError {
                 path: self.origin.clone(),
                 place: format!("scenario {k} ({})", sc.kind.label()),
@@ -362,50 +371,6 @@ impl Route {
                         return Err(bad(NO_KERB_ROOM.into()));
                     }
                 }
-                ScenarioKind::CyclistCrossing => {
-                    if self.junction_after(sc.at_m, |_| true).is_none() {
-                        return Err(bad(format!("no junction on the route after {} m", sc.at_m)));
-                    }
-                }
-                ScenarioKind::RedLight => {
-                    if self
-                        .junction_after(sc.at_m, |j| {
-                            matches!(
-                                net.lanes[j.incoming_lane].end_control,
-                                EndControl::Signal { .. }
-                            )
-                        })
-                        .is_none()
-                    {
-                        return Err(bad(format!(
-                            "no signalised junction on the route after {} m",
-                            sc.at_m
-                        )));
-                    }
-                }
-                ScenarioKind::RedLightRunner => {
-                    if self
-                        .junction_after(sc.at_m, |j| !net.red_crossings(j.connector).is_empty())
-                        .is_none()
-                    {
-                        return Err(bad(format!(
-                            "no signalised junction after {} m where a crossing road runs \
-                             straight across the route in another phase",
-                            sc.at_m
-                        )));
-                    }
-                }
-                ScenarioKind::PedestrianAtTurn => {
-                    if self
-                        .junction_after(sc.at_m, |j| matches!(j.turn, Turn::Left | Turn::Right))
-                        .is_none()
-                    {
-                        return Err(bad(format!(
-                            "no junction after {} m where the route turns left or right",
-                            sc.at_m
-                        )));
-                    }
-                }
                 ScenarioKind::ParkingCutIn | ScenarioKind::HardBrakingLead => {
                     let room = 60.0;
                     if !self.on_road_lane(sc.at_m, town)
@@ -423,17 +388,13 @@ impl Route {
                         return Err(bad(NO_KERB_ROOM.into()));
                     }
                 }
-                ScenarioKind::StopCrossTraffic => {
-                    if self
-                        .junction_after(sc.at_m, |j| {
-                            net.stop_signs.iter().any(|s| s.node == j.node)
-                        })
-                        .is_none()
-                    {
-                        return Err(bad(format!(
-                            "no stop-controlled junction on the route after {} m",
-                            sc.at_m
-                        )));
+                ScenarioKind::CyclistCrossing
+                | ScenarioKind::RedLight
+                | ScenarioKind::RedLightRunner
+                | ScenarioKind::PedestrianAtTurn
+                | ScenarioKind::StopCrossTraffic => {
+                    if self.staging_junction(sc.kind, sc.at_m, net).is_none() {
+                        return Err(bad(no_junction_for(sc.kind, sc.at_m)));
                     }
                 }
             }
@@ -492,6 +453,43 @@ impl Route {
             exercises,
             description: self.spec.description.clone(),
         }
+    }
+}
+
+/// Whether scenario `kind` can be staged at route junction `j` (never, for the kinds not
+/// staged at a junction). The validation and the route generator share it.
+pub fn stages_at(kind: ScenarioKind, net: &Network, j: &RouteJunction) -> bool {
+    match kind {
+        ScenarioKind::CyclistCrossing => true,
+        ScenarioKind::RedLight => matches!(
+            net.lanes[j.incoming_lane].end_control,
+            EndControl::Signal { .. }
+        ),
+        ScenarioKind::RedLightRunner => !net.red_crossings(j.connector).is_empty(),
+        ScenarioKind::PedestrianAtTurn => matches!(j.turn, Turn::Left | Turn::Right),
+        ScenarioKind::StopCrossTraffic => net.stop_signs.iter().any(|s| s.node == j.node),
+        ScenarioKind::DynamicObjectCrossing
+        | ScenarioKind::SlowLeadVehicle
+        | ScenarioKind::ParkingCutIn
+        | ScenarioKind::HardBrakingLead => false,
+    }
+}
+
+/// Why a junction kind of scenario at `at_m` has no junction to be staged at.
+fn no_junction_for(kind: ScenarioKind, at_m: f64) -> String {
+    match kind {
+        ScenarioKind::RedLight => format!("no signalised junction on the route after {at_m} m"),
+        ScenarioKind::RedLightRunner => format!(
+            "no signalised junction after {at_m} m where a crossing road runs straight across \
+             the route in another phase"
+        ),
+        ScenarioKind::PedestrianAtTurn => {
+            format!("no junction after {at_m} m where the route turns left or right")
+        }
+        ScenarioKind::StopCrossTraffic => {
+            format!("no stop-controlled junction on the route after {at_m} m")
+        }
+        _ => format!("no junction on the route after {at_m} m"),
     }
 }
 

@@ -64,6 +64,18 @@ pub enum ScenarioKind {
 }
 
 impl ScenarioKind {
+    /// Whether the kind is staged at a junction after its `at_m` (the others at `at_m`).
+    pub fn is_staged_at_junction(self) -> bool {
+        matches!(
+            self,
+            Self::CyclistCrossing
+                | Self::RedLight
+                | Self::RedLightRunner
+                | Self::PedestrianAtTurn
+                | Self::StopCrossTraffic
+        )
+    }
+
     /// The snake-case name.
     pub fn label(self) -> &'static str {
         match self {

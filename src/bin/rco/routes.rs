@@ -38,12 +38,7 @@ pub fn routes(args: &RoutesArgs) -> anyhow::Result<()> {
         let classes: Vec<String> = s
             .exercises
             .iter()
-            .map(|c| {
-                serde_json::to_value(c)
-                    .ok()
-                    .and_then(|v| v.as_str().map(str::to_owned))
-                    .unwrap_or_default()
-            })
+            .map(rco::dataset::questions::token)
             .collect();
         println!(
             "{:22} {:10} {:6.0} m  {:9} {:8} {:6}  {}  [{}]",

@@ -10,7 +10,7 @@ use crate::traffic::{Motion, Traffic};
 pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Option<String> {
     let (route, progress_m, ego_speed_mps) = (m.route, m.progress_m, m.ego_speed_mps);
     let net = &m.town.network;
-    let j = route.junction_after(item.at_m, |_| true)?;
+    let j = route.staging_junction(item.kind, item.at_m, net)?;
     let node = &net.nodes[j.node];
     let span = node.radius_m + 14.0;
     // Timed so that the cyclist reaches the ego's lane as the ego reaches the

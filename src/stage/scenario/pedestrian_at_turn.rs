@@ -8,7 +8,7 @@
 
 use super::{Fired, Item, Moment};
 use crate::route::Route;
-use crate::town::network::{Network, Turn, v2};
+use crate::town::network::{Network, v2};
 use crate::traffic::{Motion, Traffic};
 
 /// The slowest and fastest pace (m/s).
@@ -28,9 +28,7 @@ struct Crossing {
 /// Sends the pedestrian when the ego is close enough; what happened, if it did.
 pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Option<Fired> {
     let net = &m.town.network;
-    let j = m
-        .route
-        .junction_after(item.at_m, |j| matches!(j.turn, Turn::Left | Turn::Right))?;
+    let j = m.route.staging_junction(item.kind, item.at_m, net)?;
     if m.progress_m < j.s_m - 2.0 {
         return None;
     }

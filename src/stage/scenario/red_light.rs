@@ -10,12 +10,7 @@ use crate::traffic::{SignalOverride, Traffic};
 pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Option<String> {
     let (route, progress_m, t_s) = (m.route, m.progress_m, m.t_s);
     let net = &m.town.network;
-    let j = route.junction_after(item.at_m, |j| {
-        matches!(
-            net.lanes[j.incoming_lane].end_control,
-            EndControl::Signal { .. }
-        )
-    })?;
+    let j = route.staging_junction(item.kind, item.at_m, net)?;
     let EndControl::Signal { signal, approach } = net.lanes[j.incoming_lane].end_control else {
         return None;
     };

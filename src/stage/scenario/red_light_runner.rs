@@ -29,9 +29,7 @@ pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Opt
         return None;
     }
     let net = &m.town.network;
-    let j = m
-        .route
-        .junction_after(item.at_m, |j| !net.red_crossings(j.connector).is_empty())?;
+    let j = m.route.staging_junction(item.kind, item.at_m, net)?;
     let to_junction = j.s_m - m.progress_m;
     if to_junction > ego_speed * LEAD_S {
         return None;

@@ -9,9 +9,7 @@ use crate::traffic::{Motion, Traffic};
 pub(super) fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Option<String> {
     let (route, progress_m) = (m.route, m.progress_m);
     let net = &m.town.network;
-    let j = route.junction_after(item.at_m, |j| {
-        net.stop_signs.iter().any(|s| s.node == j.node)
-    })?;
+    let j = route.staging_junction(item.kind, item.at_m, net)?;
     if j.s_m - progress_m <= 70.0 {
         let incoming_road = net.lanes[j.incoming_lane].road;
         let (_, h) = route_pose(route, j.s_m);
