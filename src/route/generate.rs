@@ -11,7 +11,6 @@ use rand::SeedableRng as _;
 
 use super::spec::{Command, RouteSpec, ScenarioKind, ScenarioSpec, Waypoint};
 use super::{LoadRouteError, Route};
-use crate::dataset::questions::token;
 use crate::kinds::atmosphere::{Daylight, Weather};
 use crate::town::Town;
 use crate::town::network::{LaneKind, Network, Turn};
@@ -449,9 +448,9 @@ pub fn header(opts: &GenerateOptions) -> String {
         opts.length_m,
         kinds.join(","),
         opts.id,
-        token(&opts.weather),
-        token(&opts.daylight),
-        token(&opts.density),
+        snake(&opts.weather),
+        snake(&opts.daylight),
+        snake(&opts.density),
     )
 }
 
@@ -462,16 +461,16 @@ pub fn to_toml(spec: &RouteSpec, header: &str) -> String {
     let _ = writeln!(out, "id = {:?}", spec.id);
     let _ = writeln!(out, "town = {:?}", spec.town);
     let _ = writeln!(out, "description = {:?}", spec.description);
-    let _ = writeln!(out, "weather = {:?}", token(&spec.weather));
-    let _ = writeln!(out, "daylight = {:?}", token(&spec.daylight));
-    let _ = writeln!(out, "density = {:?}", token(&spec.density));
+    let _ = writeln!(out, "weather = {:?}", snake(&spec.weather));
+    let _ = writeln!(out, "daylight = {:?}", snake(&spec.daylight));
+    let _ = writeln!(out, "density = {:?}", snake(&spec.density));
     if let Some(n) = spec.scenario_index {
         let _ = writeln!(out, "scenario_index = {n}");
     }
     for w in &spec.waypoints {
         let _ = writeln!(out, "\n[[waypoints]]\nat = [{}, {}]", w.at[0], w.at[1]);
         if w.command != Command::FollowLane {
-            let _ = writeln!(out, "command = {:?}", token(&w.command));
+            let _ = writeln!(out, "command = {:?}", snake(&w.command));
         }
     }
     for s in &spec.scenarios {
@@ -483,4 +482,13 @@ pub fn to_toml(spec: &RouteSpec, header: &str) -> String {
         );
     }
     out
+}
+
+/// The snake-case name a route file uses for an enum value: its serde form (the route floor's
+/// own copy of `dataset::questions::token`, which sits on a floor above it).
+fn snake<T: serde::Serialize>(value: &T) -> String {
+    serde_json::to_value(value)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .unwrap_or_default()
 }
