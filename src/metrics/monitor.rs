@@ -18,7 +18,7 @@ use super::leaderboard_text::carla_type_id;
 use super::scoring::{Infraction, InfractionKind, OtherParty};
 use crate::kinds::ObjectClass;
 use crate::stage::town_world::TownWorld;
-use crate::town::network::{EndControl, LaneKind, LightState, STOP_LINE_BACK_M};
+use crate::town::network::{EndControl, LaneKind, LightState, STOP_LINE_BACK_M, STOP_OVERRUN_M};
 use crate::vehicle::{FRONT_BUMPER_M, REAR_BUMPER_M};
 
 /// What ends a route on game time (`--route-timeout`).
@@ -344,7 +344,10 @@ impl InfractionMonitor {
             match net.lanes[j.incoming_lane].end_control {
                 EndControl::Stop { sign } => {
                     let entry = self.stops.entry(k).or_insert(false);
-                    if front >= line - 8.0 && front <= line + 1.5 && ego.speed_mps.abs() < 0.1 {
+                    if front >= line - 8.0
+                        && front <= line + STOP_OVERRUN_M
+                        && ego.speed_mps.abs() < 0.1
+                    {
                         *entry = true;
                     }
                     if front >= j.s_m && front < j.s_m + 1.0 && !*entry {

@@ -4,7 +4,9 @@
 //! late (`driver::REACTION_S`), one that did is an obstacle like any other.
 //!
 //! The ego's approach is the driving lane nearest its position and heading; it enters the
-//! junction when its front bumper passes the lane's stop line, and the verdict holds until it is
+//! junction when its front bumper passes the lane's stop line (a stop sign's line by more than
+//! [`STOP_OVERRUN_M`]: a stand that far past it is the sign's stop, as the infraction monitor
+//! counts it), and the verdict holds until it is
 //! on another lane before that lane's stop line (the junction left behind).
 //!
 //! At an all-way stop the drivers also keep the order of arrival with the ego, as people do:
@@ -16,9 +18,11 @@
 //! Where the ego comes on the priority road (no sign or signal on its approach) toward a
 //! junction whose other approaches have stop signs, a driver at one of those signs accepts no
 //! gap shorter than [`PRIORITY_GAP_S`] ([`EgoConduct::has_priority_over`]): it does not pull
-//! out in front of the ego, as drivers leaving a stop sign give way to the main road.
+//! out in front of the ego, as drivers leaving a stop sign give way to the main road. A driver
+//! turning left across the ego's way straight on or right (both approaches uncontrolled, or
+//! both on green) gives way to it the same way, as a left turn gives way to oncoming traffic.
 
-use crate::town::network::{EndControl, LightState, Network};
+use crate::town::network::{EndControl, LightState, Network, STOP_OVERRUN_M, Turn};
 use crate::vehicle::{EgoState, FRONT_BUMPER_M};
 
 /// Within this distance before the stop line a standstill counts as the stop a sign asks for (m),
@@ -87,26 +91,55 @@ impl EgoConduct {
                 .any(|&c| net.lanes[c].conflicts.contains(&connector))
     }
 
-    /// Whether a driver leaving a stop sign by `connector` must let the ego pass first: the ego
-    /// drives toward the same junction on an approach with no sign or signal, reaches its line
-    /// within [`PRIORITY_GAP_S`], and one of its ways through crosses or joins `connector`.
-    pub fn has_priority_over(&self, net: &Network, connector: usize) -> bool {
+    /// Whether a driver taking `connector` must let the ego pass first: the ego drives toward
+    /// the same junction on an approach with no sign (and no red light), reaches its line within
+    /// [`PRIORITY_GAP_S`], and one of its ways through crosses or joins `connector`; and either
+    /// the driver leaves a stop sign (the ego is on the priority road), or the driver turns left
+    /// across the ego's way straight on or right from an approach controlled like the ego's
+    /// (both uncontrolled, or both on green): a left turn gives way to oncoming traffic.
+    pub fn has_priority_over(
+        &self,
+        net: &Network,
+        connector: usize,
+        lights: &[Vec<LightState>],
+    ) -> bool {
         let (Some(approach), Some(arrival)) = (self.approach, self.arrival_in_s) else {
             return false;
         };
         let (mine, theirs) = (&net.lanes[approach], &net.lanes[connector]);
-        let from_a_stop = theirs
-            .predecessors
-            .first()
-            .is_some_and(|&l| matches!(net.lanes[l].end_control, EndControl::Stop { .. }));
-        arrival <= PRIORITY_GAP_S
-            && from_a_stop
-            && mine.end_control == EndControl::None
-            && mine.node == theirs.node
-            && mine.successors.iter().any(|&c| {
-                net.lanes[c].conflicts.contains(&connector)
-                    || net.lanes[c].successors == theirs.successors
-            })
+        if arrival > PRIORITY_GAP_S || mine.node != theirs.node {
+            return false;
+        }
+        let green = |c: EndControl| match c {
+            EndControl::Signal { signal, approach } => lights
+                .get(signal)
+                .and_then(|a| a.get(approach))
+                .is_some_and(|s| *s == LightState::Green),
+            EndControl::None | EndControl::Stop { .. } => false,
+        };
+        let Some(their_approach) = theirs.predecessors.first().map(|&l| &net.lanes[l]) else {
+            return false;
+        };
+        let crosses = |c: usize| {
+            net.lanes[c].conflicts.contains(&connector)
+                || net.lanes[c].successors == theirs.successors
+        };
+        match (mine.end_control, their_approach.end_control) {
+            (EndControl::None, EndControl::Stop { .. }) => {
+                mine.successors.iter().any(|&c| crosses(c))
+            }
+            (EndControl::None, EndControl::None)
+            | (EndControl::Signal { .. }, EndControl::Signal { .. })
+                if theirs.turn == Some(Turn::Left)
+                    && (mine.end_control == EndControl::None
+                        || (green(mine.end_control) && green(their_approach.end_control))) =>
+            {
+                mine.successors
+                    .iter()
+                    .any(|&c| net.lanes[c].turn != Some(Turn::Left) && crosses(c))
+            }
+            _ => false,
+        }
     }
 
     /// Updates the verdict from the ego's state and the lights at `t_s`.
@@ -135,7 +168,13 @@ impl EgoConduct {
         }
         self.arrival_in_s =
             (front_s < line && ego.speed_mps > 1.0).then(|| (line - front_s) / ego.speed_mps);
-        if front_s < line {
+        // A stop sign's stop may end with the front a little past the line (the monitor's
+        // rule); a signal's line is the line.
+        let overrun = match l.end_control {
+            EndControl::Stop { .. } => STOP_OVERRUN_M,
+            EndControl::Signal { .. } | EndControl::None => 0.0,
+        };
+        if front_s < line + overrun {
             if line - front_s <= STOP_ZONE_M && ego.speed_mps.abs() < 0.1 {
                 self.stood = true;
                 if line - front_s <= AT_LINE_M {
@@ -225,9 +264,12 @@ mod tests {
         let town = Town::load("suburb").expect("built-in town");
         let (lane, line) = lane_ending_in(&town, |c| matches!(c, EndControl::Stop { .. }));
         let lights = lights(&town, LightState::Green);
-        for (stops, violating) in [(false, true), (true, false)] {
+        // Where the front stood (m before the line; negative past it), if it stood, and the
+        // verdict once it drives on into the junction. A stand up to `STOP_OVERRUN_M` past the
+        // line is the sign's stop, as the infraction monitor counts it.
+        for (stood_at, violating) in [(None, true), (Some(1.0), false), (Some(-0.6), false)] {
             let mut conduct = EgoConduct::default();
-            for to_line in [12.0, 6.0, 1.0] {
+            for to_line in [12.0, 6.0, 1.0, -0.3] {
                 conduct.update(
                     &town.network,
                     &ego_on(&town, lane, line, to_line, 5.0),
@@ -235,21 +277,22 @@ mod tests {
                     0.0,
                 );
             }
-            if stops {
+            if let Some(at) = stood_at {
                 conduct.update(
                     &town.network,
-                    &ego_on(&town, lane, line, 1.0, 0.0),
+                    &ego_on(&town, lane, line, at, 0.0),
                     &lights,
                     0.0,
                 );
+                assert!(!conduct.violating(), "standing at {at} m");
             }
             conduct.update(
                 &town.network,
-                &ego_on(&town, lane, line, -1.0, 3.0),
+                &ego_on(&town, lane, line, -(STOP_OVERRUN_M + 0.5), 3.0),
                 &lights,
                 0.0,
             );
-            assert_eq!(conduct.violating(), violating, "stopped: {stops}");
+            assert_eq!(conduct.violating(), violating, "stood at: {stood_at:?}");
         }
     }
 
@@ -308,7 +351,8 @@ mod tests {
             !conduct.has_turn_before(net, own, 12.0, 13.0),
             "a driver ahead in the ego's own lane"
         );
-        conduct.update(net, &ego_on(&town, lane, line, -1.0, 3.0), &lights, 20.0);
+        let past_the_line = -(STOP_OVERRUN_M + 0.5);
+        conduct.update(net, &ego_on(&town, lane, line, past_the_line, 3.0), &lights, 20.0);
         assert!(
             conduct.has_turn_before(net, crossing, 12.0, 40.0),
             "crossing, it keeps the turn"
@@ -403,10 +447,75 @@ mod tests {
             let mut conduct = EgoConduct::default();
             let ego = ego_on(&town, priority, end, to_line, speed);
             conduct.update(net, &ego, &lights, 0.0);
-            conduct.has_priority_over(net, connector)
+            conduct.has_priority_over(net, connector, &lights)
         };
         assert!(verdict(40.0, 12.0), "3.3 s away at 12 m/s: wait");
         assert!(!verdict(70.0, 12.0), "5.8 s away: go");
         assert!(!verdict(10.0, 0.0), "the ego standing: go");
+    }
+
+    /// At a junction of `town` whose approaches `pick` accepts: an approach lane for the ego and
+    /// a left-turn connector from the oncoming approach that crosses the ego's way straight on.
+    fn oncoming_left_turn(town: &Town, pick: impl Fn(&EndControl) -> bool) -> (usize, usize) {
+        let net = &town.network;
+        net.lanes
+            .iter()
+            .filter(|l| l.kind == crate::town::LaneKind::Driving && pick(&l.end_control))
+            .filter(|l| l.path.length_m() > 80.0)
+            .find_map(|mine| {
+                let straight = mine
+                    .successors
+                    .iter()
+                    .copied()
+                    .find(|&c| net.lanes[c].turn == Some(Turn::Straight))?;
+                let left = net.lanes.iter().find(|c| {
+                    c.turn == Some(Turn::Left)
+                        && c.node == mine.node
+                        && net.lanes[straight].conflicts.contains(&c.id)
+                        && c.predecessors
+                            .first()
+                            .is_some_and(|&p| pick(&net.lanes[p].end_control))
+                })?;
+                Some((mine.id, left.id))
+            })
+            .expect("an oncoming left turn")
+    }
+
+    #[test]
+    fn a_driver_turning_left_gives_way_to_the_oncoming_ego() {
+        // Uncontrolled: hillside's ring road at its T-junctions.
+        let town = Town::load("hillside").expect("built-in town");
+        let (mine, left) = oncoming_left_turn(&town, |c| *c == EndControl::None);
+        let end = town.network.lanes[mine].path.length_m();
+        let green = lights(&town, LightState::Green);
+        let verdict = |to_line: f64, speed: f64| {
+            let mut conduct = EgoConduct::default();
+            let ego = ego_on(&town, mine, end, to_line, speed);
+            conduct.update(&town.network, &ego, &green, 0.0);
+            conduct.has_priority_over(&town.network, left, &green)
+        };
+        assert!(verdict(30.0, 11.0), "2.7 s away: wait");
+        assert!(!verdict(80.0, 11.0), "7.3 s away: go");
+        assert!(!verdict(10.0, 0.0), "the ego standing: go");
+
+        // Signalised: only when both have green.
+        let town = Town::load("downtown").expect("built-in town");
+        let (mine, left) = oncoming_left_turn(&town, |c| matches!(c, EndControl::Signal { .. }));
+        let line = town.network.lanes[mine]
+            .stop_line_s_m
+            .expect("a signal's line");
+        let red = lights(&town, LightState::Red);
+        let at = |l: &[Vec<LightState>]| {
+            let mut conduct = EgoConduct::default();
+            conduct.update(
+                &town.network,
+                &ego_on(&town, mine, line, 30.0, 11.0),
+                l,
+                0.0,
+            );
+            conduct.has_priority_over(&town.network, left, l)
+        };
+        assert!(at(&lights(&town, LightState::Green)), "both green: wait");
+        assert!(!at(&red), "red for both: the signal decides");
     }
 }

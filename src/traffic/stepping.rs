@@ -279,6 +279,23 @@ struct DriveState<'a> {
     lane_occupants: BTreeMap<usize, Vec<(usize, f64, f64)>>,
 }
 
+impl DriveState<'_> {
+    /// Whether driver `who` is the first before the junction on the approach to `connector`:
+    /// no other road user stands or drives ahead of it on that approach lane (or, while it is
+    /// still further back, none is on it at all).
+    fn first_on_approach(&self, connector: &crate::town::network::Lane, who: usize) -> bool {
+        connector.predecessors.iter().all(|p| {
+            let Some(on_lane) = self.lane_occupants.get(p) else {
+                return true;
+            };
+            match on_lane.iter().find(|o| o.0 == who) {
+                Some(&(_, mine, _)) => on_lane.iter().all(|&(o, s, _)| o == who || s < mine),
+                None => on_lane.iter().all(|&(o, _, _)| o == who),
+            }
+        })
+    }
+}
+
 impl TrafficView for DriveState<'_> {
     fn ego_violating(&self) -> bool {
         self.ego_conduct.violating()
@@ -307,8 +324,17 @@ impl TrafficView for DriveState<'_> {
         if l.conflicts.iter().any(taken_by_other) {
             return false;
         }
+        // Only the first driver before the junction on the approach reserves: one queued
+        // behind another would hold the connector while it cannot move, and the cross traffic
+        // that waits for it could block the car ahead of it (a gridlock).
+        if !self.first_on_approach(l, who) {
+            return false;
+        }
         // Leaving a stop sign: no pulling out in front of the ego on the priority road.
-        if self.ego_conduct.has_priority_over(self.net, lane) {
+        if self
+            .ego_conduct
+            .has_priority_over(self.net, lane, self.light_states)
+        {
             return false;
         }
         // The ego inside the junction on or near a conflicting path.
@@ -427,5 +453,65 @@ impl CrossingView for CrossingState<'_> {
             let (p, h) = d.pose(self.net);
             near(p, d.speed_mps, h)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::town::Town;
+
+    /// A driving lane of `town` that ends at a junction, and a connector leaving it.
+    fn approach_and_connector(town: &Town) -> (usize, usize) {
+        town.network
+            .lanes
+            .iter()
+            .filter(|l| l.kind == LaneKind::Driving && l.path.length_m() > 40.0)
+            .find_map(|l| {
+                let c = *l.successors.first()?;
+                (town.network.lanes[c].kind == LaneKind::Connector).then_some((l.id, c))
+            })
+            .expect("an approach")
+    }
+
+    #[test]
+    fn only_the_first_driver_on_an_approach_may_reserve_its_connector() {
+        let town = Town::load("downtown").expect("built-in town");
+        let net = &town.network;
+        let (approach, connector) = approach_and_connector(&town);
+        let ego = EgoState {
+            x_m: -1.0e4,
+            y_m: -1.0e4,
+            ..EgoState::default()
+        };
+        let conduct = super::super::ego_conduct::EgoConduct::default();
+        let lights: Vec<Vec<LightState>> = net
+            .signals
+            .iter()
+            .map(|p| vec![LightState::Green; p.approaches.len()])
+            .collect();
+        let state = |occupants: Vec<(usize, f64, f64)>| DriveState {
+            net,
+            ego_conduct: &conduct,
+            light_states: &lights,
+            occupied: BTreeMap::new(),
+            obstacles: &[],
+            ego: &ego,
+            busy_crosswalks: Default::default(),
+            lane_occupants: [(approach, occupants)].into_iter().collect(),
+        };
+        // Driver 1 at 30 m, driver 2 queued behind it at 22 m.
+        let queue = state(vec![(1, 30.0, 0.0), (2, 22.0, 0.0)]);
+        assert!(queue.junction_free(connector, 1), "the first may go");
+        assert!(!queue.junction_free(connector, 2), "the one behind waits");
+        assert!(
+            !queue.junction_free(connector, 3),
+            "one further back, not yet on the approach, waits too"
+        );
+        let alone = state(vec![(2, 22.0, 0.0)]);
+        assert!(
+            alone.junction_free(connector, 2),
+            "first once the other went"
+        );
     }
 }

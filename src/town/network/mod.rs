@@ -31,6 +31,9 @@ pub const PARKING_M: f64 = 2.4;
 pub const CROSSWALK_M: f64 = 3.0;
 /// Distance of the stop line before a controlled lane's end (m): behind the crosswalk.
 pub const STOP_LINE_BACK_M: f64 = CROSSWALK_M + 1.0;
+/// How far past a stop sign's line the front bumper may stand and still have made the stop the
+/// sign asks for (m): the infraction monitor and the NPC drivers' reading of the ego agree.
+pub const STOP_OVERRUN_M: f64 = 1.5;
 
 /// Smallest junction clearance (m) where roads meet.
 pub const MIN_JUNCTION_RADIUS_M: f64 = 10.0;
