@@ -123,6 +123,69 @@ fn the_new_towns_have_their_character() {
 }
 
 #[test]
+fn a_road_along_an_arc_keeps_its_lanes_on_the_circle() {
+    // A half circle of radius 100 m from (100, 0) to (-100, 0), bending left (through the north).
+    let text = r#"
+name = "arc"
+lane_width_m = 3.5
+[[nodes]]
+id = "a"
+at = [100, 0]
+[[nodes]]
+id = "b"
+at = [-100, 0]
+[[roads]]
+from = "a"
+to = "b"
+arc_radius_m = 100
+"#;
+    let town = Town::from_text("arc.toml", text).expect("builds");
+    let net = &town.network;
+    assert!(net.roads.len() >= 8, "{} pieces", net.roads.len());
+    // Every lane point lies in the band the lanes' centres (±1.75 m) sweep around the circle,
+    // less the sagitta of a piece's chord where the straight pieces cut inside it.
+    let pieces = net.roads.len() as f64;
+    let sagitta = 100.0 * (1.0 - (std::f64::consts::PI / (2.0 * pieces)).cos());
+    let mut north = 0;
+    // (Not the turns around at the two dead ends, which reach past the arc's ends.)
+    let around = |l: &&rco::town::network::Lane| l.turn == Some(rco::town::network::Turn::UTurn);
+    for l in net
+        .lanes
+        .iter()
+        .filter(|l| l.kind != LaneKind::Bike && !around(l))
+    {
+        for p in l.path.points() {
+            let r = p[0].hypot(p[1]);
+            assert!(
+                r > 100.0 - 1.75 - sagitta - 0.3 && r < 100.0 + 1.75 + 0.3,
+                "lane {} point {p:?} at {r:.2} m from the centre",
+                l.id
+            );
+            north += usize::from(p[1] > 0.0);
+        }
+    }
+    assert!(north > 0, "the arc passes north of its chord");
+    // A right bend passes south instead; `via` and `arc_radius_m` are not both given; the ends
+    // of an arc are at most its diameter apart.
+    let right = Town::from_text(
+        "arc.toml",
+        &text.replace(
+            "= 100
+", "= -100
+",
+        ),
+    )
+    .expect("builds");
+    assert!(right.network.nodes.iter().all(|n| n.spec.at[1] <= 1e-6));
+    let both = text.replace("arc_radius_m = 100", "arc_radius_m = 100\nvia = [[0, 100]]");
+    let err = Town::from_text("arc.toml", &both).unwrap_err().to_string();
+    assert!(err.contains("both `via` and `arc_radius_m`"), "{err}");
+    let tight = text.replace("arc_radius_m = 100", "arc_radius_m = 60");
+    let err = Town::from_text("arc.toml", &tight).unwrap_err().to_string();
+    assert!(err.contains("more than the diameter"), "{err}");
+}
+
+#[test]
 fn a_road_through_via_points_is_a_polyline_of_straight_pieces() {
     let text = r#"
 name = "via"

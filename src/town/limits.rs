@@ -114,8 +114,16 @@ impl TownSpec {
                 timing(&format!("nodes[{i}] ({}).signal", n.id), s)?;
             }
         }
-        // Each via point is a bend node and one more straight piece.
-        let via: usize = self.roads.iter().map(|r| r.via.len()).sum();
+        // Each via point is a bend node and one more straight piece; an arc has at most
+        // `MAX_PIECES - 1` bends.
+        let via: usize = self
+            .roads
+            .iter()
+            .map(|r| match r.arc_radius_m {
+                Some(_) => super::arc::MAX_PIECES - 1,
+                None => r.via.len(),
+            })
+            .sum();
         roads += self.roads.len() + via;
         nodes += via;
         if nodes > MAX_NODES {

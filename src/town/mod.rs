@@ -1,6 +1,7 @@
 //! Towns: the declarative town files of `worlds/towns/`, their road network and lane graph,
 //! seeded scenery, and their compilation into MJCF.
 
+pub mod arc;
 pub mod compile;
 pub mod limits;
 pub mod network;

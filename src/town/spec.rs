@@ -196,6 +196,10 @@ pub struct RoadSpec {
     /// `<from>~<to>~<k>` (k from 1) whose lanes curve through the bend.
     #[serde(default)]
     pub via: Vec<[f64; 2]>,
+    /// Instead of `via`: the road follows a circular arc of this radius (m), bending left when
+    /// positive, right when negative ([`super::arc`]).
+    #[serde(default)]
+    pub arc_radius_m: Option<f64>,
 }
 
 /// Seeded scenery along the roads. Every field is optional.
@@ -440,7 +444,24 @@ impl TownSpec {
     /// One `[[roads]]` entry: as it is, or, with `via` points, as straight pieces joined at new
     /// bend nodes; its crosswalks go to the piece they fall on, at the fraction there.
     fn push_road(&self, r: &mut Resolving, road: &RoadSpec) -> Result<(), String> {
-        if road.via.is_empty() {
+        let at = |id: &str| {
+            r.index
+                .get(id)
+                .map(|&i| r.nodes[i].at)
+                .ok_or_else(|| format!("road {}-{} names unknown node {id}", road.from, road.to))
+        };
+        let via = match road.arc_radius_m {
+            Some(_) if !road.via.is_empty() => {
+                return Err(format!(
+                    "road {}-{} has both `via` and `arc_radius_m`",
+                    road.from, road.to
+                ));
+            }
+            Some(radius) => super::arc::bend_points(at(&road.from)?, at(&road.to)?, radius)
+                .map_err(|e| format!("road {}-{}: {e}", road.from, road.to))?,
+            None => road.via.clone(),
+        };
+        if via.is_empty() {
             r.roads_raw.push((
                 road.from.clone(),
                 road.to.clone(),
@@ -449,17 +470,11 @@ impl TownSpec {
             ));
             return Ok(());
         }
-        let at = |id: &str| {
-            r.index
-                .get(id)
-                .map(|&i| r.nodes[i].at)
-                .ok_or_else(|| format!("road {}-{} names unknown node {id}", road.from, road.to))
-        };
         let mut points = vec![at(&road.from)?];
-        points.extend(road.via.iter().copied());
+        points.extend(via.iter().copied());
         points.push(at(&road.to)?);
         let mut ids = vec![road.from.clone()];
-        for (k, p) in road.via.iter().enumerate() {
+        for (k, p) in via.iter().enumerate() {
             let id = format!("{}~{}~{}", road.from, road.to, k + 1);
             if r.index.insert(id.clone(), r.nodes.len()).is_some() {
                 return Err(format!("node {id} (a via point) is defined twice"));

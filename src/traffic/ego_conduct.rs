@@ -352,7 +352,12 @@ mod tests {
             "a driver ahead in the ego's own lane"
         );
         let past_the_line = -(STOP_OVERRUN_M + 0.5);
-        conduct.update(net, &ego_on(&town, lane, line, past_the_line, 3.0), &lights, 20.0);
+        conduct.update(
+            net,
+            &ego_on(&town, lane, line, past_the_line, 3.0),
+            &lights,
+            20.0,
+        );
         assert!(
             conduct.has_turn_before(net, crossing, 12.0, 40.0),
             "crossing, it keeps the turn"
