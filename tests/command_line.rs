@@ -327,3 +327,35 @@ fn a_python_agent_runs_from_the_command_line_and_a_crash_is_a_result() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("for a Python agent"));
 }
+
+#[test]
+fn bench_loop_renders_one_or_three_cameras_and_refuses_others() {
+    for n in [1, 3] {
+        let v = json_of(
+            &rco()
+                .args(["bench-loop", "--seconds", "1", "--rco", "off", "--cameras"])
+                .arg(n.to_string())
+                .output()
+                .expect("runs"),
+        );
+        assert_eq!(v["cameras"], n, "{v}");
+        for key in [
+            "real_time_ratio",
+            "perception_frames_per_s",
+            "width",
+            "height",
+        ] {
+            assert!(v[key].as_f64().is_some_and(f64::is_finite), "{key} in {v}");
+        }
+    }
+    let two = rco()
+        .args(["bench-loop", "--seconds", "1", "--cameras", "2"])
+        .output()
+        .expect("runs");
+    assert!(!two.status.success());
+    assert!(
+        String::from_utf8_lossy(&two.stderr).contains("--cameras 2"),
+        "{}",
+        String::from_utf8_lossy(&two.stderr)
+    );
+}

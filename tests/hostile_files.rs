@@ -84,6 +84,7 @@ fn town_file() -> impl Strategy<Value = String> {
         0usize..8,
         prop_oneof![8 => 1usize..8, 1 => Just(0usize)],
         prop::collection::vec(number(0.15, 0.85), 0..3),
+        prop::option::of(number(-400.0, 400.0)),
     );
     let scenery = (
         pair(5.0, 40.0),
@@ -143,7 +144,7 @@ fn town_file() -> impl Strategy<Value = String> {
             if ids.is_empty() || roads.len() == 4 {
                 ids.push("nowhere".into());
             }
-            for (a, b, cw) in &roads {
+            for (a, b, cw, arc) in &roads {
                 let cw: Vec<String> = cw.iter().map(|f| toml_float(*f)).collect();
                 t += &format!(
                     "[[roads]]\nfrom = \"{}\"\nto = \"{}\"\ncrosswalks_at = [{}]\n",
@@ -151,6 +152,9 @@ fn town_file() -> impl Strategy<Value = String> {
                     ids[(a + b) % ids.len()],
                     cw.join(", ")
                 );
+                if let Some(r) = arc {
+                    t += &format!("arc_radius_m = {}\n", toml_float(*r));
+                }
             }
             t += &format!(
                 "[scenery]\nbuilding_frontage_m = {}\nbuilding_depth_m = {}\nbuilding_height_m = {}\n\

@@ -271,8 +271,9 @@ fn actor_hazards(
         };
         // Crossing actors are taken early: anywhere they will be within the horizon (two
         // seconds for people and bicycles, one and a half for vehicles), sampled every
-        // quarter of it, by their centre and by their front (the corner of a car pulling out
-        // from the kerb reaches the lane well before its centre does).
+        // quarter of it, by their centre, their front (the corner of a car pulling out from
+        // the kerb reaches the lane well before its centre does) and their rear (a car turning
+        // off the lane ahead leaves it last).
         let (s, c) = a.yaw_rad.sin_cos();
         let horizon = if matches!(a.class, ObjectClass::Pedestrian | ObjectClass::Bicycle) {
             2.0
@@ -283,7 +284,7 @@ fn actor_hazards(
         let lat = (0..=4)
             .flat_map(|k| {
                 let t = horizon * f64::from(k) / 4.0;
-                [0.0, front].map(|ahead| {
+                [-front, 0.0, front].map(|ahead| {
                     [
                         a.position_m[0] + c * (a.speed_mps * t + ahead),
                         a.position_m[1] + s * (a.speed_mps * t + ahead),

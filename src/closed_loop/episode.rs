@@ -14,7 +14,7 @@ use super::record_sink::RecordSink;
 use super::result::{Finished, LoopTiming};
 use super::sink::{EpisodeSink, FrameEvent, SharedSink, TickEvent};
 use super::video_sink::{VideoReport, VideoSink};
-use super::{RunConfig, RunError};
+use super::{CameraRig, RunConfig, RunError};
 use crate::agent::python::plan::global_plan;
 use crate::agent::python::sensors::RigCamera;
 use crate::agent::python::{PythonAgent, PythonAgentSpec};
@@ -91,6 +91,8 @@ pub(super) struct Episode {
     map_priors: MapPriors,
     stop_lines: StopLineFinder,
     clean_frames: bool,
+    /// Which cameras are rendered.
+    cameras: CameraRig,
     dt_s: f64,
     per_control: u64,
     per_frame: u64,
@@ -197,6 +199,7 @@ impl Episode {
             },
             stop_lines: StopLineFinder::default(),
             clean_frames: config.record.enabled() && config.record.clean_frames,
+            cameras: config.cameras,
             dt_s,
             per_control: (1.0 / config.control_hz / dt_s).round().max(1.0) as u64,
             per_frame: (1.0 / config.perception_hz / dt_s).round().max(1.0) as u64,
@@ -277,6 +280,9 @@ impl Episode {
         .path_ahead_car(&ego, 5.0, 7);
         self.stop_line_m = None;
         for (ci, cam) in cams.iter().enumerate() {
+            if !self.cameras.renders(ci) {
+                continue;
+            }
             let world_from_camera =
                 Pinhole::world_from_camera(world.sim.data(), *cam, config.width, config.height);
             let Ok(mut frame) = r.render(world.sim.data_mut(), *cam, Passes::PERCEPTION) else {
@@ -492,8 +498,9 @@ impl Episode {
 fn shown_deficits(views: &[CameraView], rco: Option<&Rco>) -> (Vec<Vec<PixelBox>>, &'static str) {
     match rco.and_then(Rco::latest_frame) {
         Some(view) => (
-            (0..views.len())
-                .map(|c| view.regions_of(c).map(|r| r.bbox).collect())
+            views
+                .iter()
+                .map(|v| view.regions_of(v.camera).map(|r| r.bbox).collect())
                 .collect(),
             "deficit",
         ),

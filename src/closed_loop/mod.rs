@@ -129,6 +129,8 @@ pub struct RunConfig {
     /// An observer from outside, told of everything the built-in sinks are (the Gym server's
     /// running score).
     pub observer: Option<SharedSink>,
+    /// Which cameras are rendered (all three but for cost measurements).
+    pub cameras: CameraRig,
 }
 
 impl RunConfig {
@@ -174,6 +176,34 @@ impl RunConfig {
     }
 }
 
+/// Which of the car's cameras an episode renders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CameraRig {
+    /// Left, front and right: what the agents and LLM-RCO are built for.
+    #[default]
+    All,
+    /// The front camera alone: for measuring what the cameras cost (`rco bench-loop
+    /// --cameras 1`); the agents see nothing to the sides.
+    FrontOnly,
+}
+
+impl CameraRig {
+    /// Whether camera `index` (of [`crate::vehicle::CAMERA_NAMES`]) is rendered.
+    pub fn renders(self, index: usize) -> bool {
+        match self {
+            Self::All => true,
+            Self::FrontOnly => crate::vehicle::CAMERA_NAMES.get(index) == Some(&"ego_cam_front"),
+        }
+    }
+
+    /// How many cameras are rendered.
+    pub fn count(self) -> usize {
+        (0..crate::vehicle::CAMERA_NAMES.len())
+            .filter(|&i| self.renders(i))
+            .count()
+    }
+}
+
 impl Default for RunConfig {
     fn default() -> Self {
         Self {
@@ -198,6 +228,7 @@ impl Default for RunConfig {
             route_timeout: RouteTimeout::None,
             interrupt: None,
             observer: None,
+            cameras: CameraRig::All,
         }
     }
 }
@@ -239,4 +270,19 @@ fn run_episode(
         None => Vec::new(),
     };
     Ok(result::score(episode.finish(), config, end, images, wall))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CameraRig;
+
+    #[test]
+    fn the_front_rig_renders_the_front_camera_alone() {
+        assert_eq!(CameraRig::All.count(), 3);
+        assert_eq!(CameraRig::FrontOnly.count(), 1);
+        let front: Vec<usize> = (0..3)
+            .filter(|&i| CameraRig::FrontOnly.renders(i))
+            .collect();
+        assert_eq!(front, vec![1], "left, front, right");
+    }
 }

@@ -339,6 +339,9 @@ pub fn bench_report(result: &RunResult, config: &RunConfig) -> serde_json::Value
     serde_json::json!({
         "route": result.route_id,
         "agent": config.agent_label(),
+        "cameras": config.cameras.count(),
+        "width": config.render.width,
+        "height": config.render.height,
         "game_time_s": result.game_time_s,
         "wall_time_s": result.wall_time_s,
         "real_time_ratio": result.game_time_s / wall,

@@ -39,7 +39,7 @@ pub enum ArcError {
 }
 
 /// The bend points strictly between `from` and `to` on the arc of signed radius `radius_m`
-/// (empty when one piece is all that fits: a straight road).
+/// (empty when one piece is all that fits: a straight road; or when both ends are one point).
 ///
 /// # Errors
 /// [`ArcError`] for a radius out of range or shorter than half the distance between the ends.
@@ -50,11 +50,15 @@ pub fn bend_points(from: [f64; 2], to: [f64; 2], radius_m: f64) -> Result<Vec<[f
     }
     let d = [to[0] - from[0], to[1] - from[1]];
     let chord = d[0].hypot(d[1]);
-    if chord > 2.0 * r || chord == 0.0 {
+    if chord > 2.0 * r {
         return Err(ArcError::TooShort {
             chord_m: chord,
             radius_m,
         });
+    }
+    if chord == 0.0 {
+        // No arc: the road is refused later for starting where it ends.
+        return Ok(Vec::new());
     }
     let left = radius_m.signum();
     // The centre lies on the side of the chord the road bends toward.

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use rco::closed_loop::{RunConfig, bench_report};
+use rco::closed_loop::{CameraRig, RunConfig, bench_report};
 
 use rco::cli::{RcoArgs, RenderArgs};
 
@@ -27,6 +27,10 @@ pub struct BenchLoopArgs {
     /// Class masked out of the frames (LLM-RCO engages only under a deficit).
     #[arg(long, value_enum, default_value_t = rco::deficit::DeficitClass::None)]
     deficit: rco::deficit::DeficitClass,
+    /// Cameras rendered: 3 (left, front, right; what the agents are built for) or 1 (the
+    /// front alone, to measure what the cameras cost; the agent sees nothing to the sides).
+    #[arg(long, default_value_t = 3)]
+    cameras: u8,
     /// Record to this `.rrd` file, to measure the recording's share of the tick.
     #[arg(long)]
     record: Option<PathBuf>,
@@ -41,7 +45,13 @@ pub struct BenchLoopArgs {
 
 /// Drives the route for the time asked and reports the throughput.
 pub fn bench_loop(args: BenchLoopArgs) -> anyhow::Result<()> {
+    let cameras = match args.cameras {
+        3 => CameraRig::All,
+        1 => CameraRig::FrontOnly,
+        n => anyhow::bail!("--cameras {n}: 3 (left, front, right) or 1 (the front alone)"),
+    };
     let config = RunConfig {
+        cameras,
         route: args.route,
         agent: args.agent,
         deficit: rco::deficit::DeficitConfig {
