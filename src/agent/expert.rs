@@ -3,8 +3,9 @@
 //! gaps: stop sign 2.0 m, red light 6.0 m, pedestrian 4.0 m, bicycle 4.0 m, vehicle 4.0 m. It
 //! waits at stop signs, and before turning left or entering an unsignalised junction it waits
 //! until no moving vehicle is near; before any junction it holds for cross traffic that will
-//! not stop for its light or sign (`expert_forecast`). A person standing beside its lane is
-//! passed at 3 m/s, not waited for.
+//! not stop for its light or sign (`expert_forecast`). Road users are read where they will be
+//! (people and bicycles 2 s ahead, vehicles 1.5 s, a vehicle that can no longer stop short of a
+//! junction ahead 3 s). A person standing beside its lane is passed at 3 m/s, not waited for.
 
 use serde::Serialize;
 
@@ -76,6 +77,13 @@ const BESIDE_LANE_M: f64 = 1.6;
 const NOSING_OUT_MAX_MPS: f64 = 4.0;
 const NOSING_OUT_LATERAL_M: f64 = 8.0;
 const NOSING_OUT_AHEAD_M: f64 = 40.0;
+
+/// A vehicle closing on a junction ahead too fast to stop at its line with this deceleration
+/// (m/s²), or already inside it, is going across (`committed_to_a_junction`): a red-light
+/// runner, or a car already going. Lawful cars braking toward their line need less than this.
+const COMMITTED_DECEL_MPS2: f64 = 4.0;
+/// How far ahead such a vehicle is forecast (s); other vehicles 1.5 s, people and bicycles 2 s.
+const COMMITTED_HORIZON_S: f64 = 3.0;
 
 /// The speed at which the expert passes a person standing beside its lane (m/s).
 const PASSING_MPS: f64 = 3.0;
@@ -277,6 +285,8 @@ fn actor_hazards(
         let (s, c) = a.yaw_rad.sin_cos();
         let horizon = if matches!(a.class, ObjectClass::Pedestrian | ObjectClass::Bicycle) {
             2.0
+        } else if committed_to_a_junction(a, nav) {
+            COMMITTED_HORIZON_S
         } else {
             1.5
         };
@@ -327,6 +337,26 @@ fn actor_hazards(
         });
     }
     out
+}
+
+/// Whether vehicle `a` is going across one of the junctions ahead: inside it, or closing on
+/// it faster than it could stop at its line (the clearance circle's edge less the stop line's
+/// setback) braking at [`COMMITTED_DECEL_MPS2`].
+fn committed_to_a_junction(a: &crate::traffic::ActorState, nav: &super::Navigation) -> bool {
+    if a.class != ObjectClass::Vehicle || a.speed_mps < 3.0 {
+        return false;
+    }
+    let (s, c) = a.yaw_rad.sin_cos();
+    let half = a.size_m[0] / 2.0;
+    let front = [a.position_m[0] + c * half, a.position_m[1] + s * half];
+    let stopping_m = a.speed_mps.powi(2) / (2.0 * COMMITTED_DECEL_MPS2);
+    nav.junctions.iter().any(|j| {
+        let to = [j.centre[0] - front[0], j.centre[1] - front[1]];
+        let d = to[0].hypot(to[1]);
+        let closing = (c * to[0] + s * to[1]) / d.max(1e-6);
+        let to_line = d - j.radius_m - crate::town::network::STOP_LINE_BACK_M;
+        d <= j.radius_m || (closing > 0.5 && stopping_m > to_line)
+    })
 }
 
 /// A slow car beside the lane ahead that points toward it (a parked car pulling out from the
@@ -417,4 +447,76 @@ fn junction_clear(obs: &Observation<'_>, j: &super::JunctionAhead) -> bool {
         (vehicle && a.speed_mps > 0.5 && (d < j.radius_m || (toward && d < j.radius_m + 25.0)))
             || (a.class == ObjectClass::Pedestrian && d < j.radius_m + 2.0)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::path::LanePath;
+    use crate::traffic::ActorState;
+
+    /// The ego at the origin heading east toward a junction of radius 10 m centred 60 m ahead.
+    fn nav() -> super::super::Navigation {
+        super::super::Navigation {
+            path: LanePath::new(vec![[0.0, 0.0], [200.0, 0.0]], false),
+            progress_m: 0.0,
+            speed_limit_mps: 13.9,
+            junctions: vec![super::super::JunctionAhead {
+                s_m: 50.0,
+                stop_line_s_m: 46.0,
+                turn: Turn::Straight,
+                control: None,
+                centre: [60.0, 0.0],
+                radius_m: 10.0,
+            }],
+        }
+    }
+
+    /// A car driving north toward the junction on the crossing road, its front `to_line_m`
+    /// before its stop line (the circle's edge less 4 m), at `speed_mps`.
+    fn crossing_car(to_line_m: f64, speed_mps: f64) -> ActorState {
+        ActorState {
+            name: "vehicle_1".into(),
+            class: ObjectClass::Vehicle,
+            position_m: [60.0, -(10.0 + 4.0 + to_line_m + 2.25)],
+            yaw_rad: std::f64::consts::FRAC_PI_2,
+            speed_mps,
+            size_m: [4.5, 1.8],
+        }
+    }
+
+    #[test]
+    fn a_car_that_can_no_longer_stop_at_its_line_is_going_across() {
+        let nav = nav();
+        // 12 m/s needs 18 m at 4 m/s²: 15 m before the line it cannot stop; 25 m before it can.
+        assert!(committed_to_a_junction(&crossing_car(15.0, 12.0), &nav));
+        assert!(!committed_to_a_junction(&crossing_car(25.0, 12.0), &nav));
+        // A lawful car braking toward its line (6 m/s, 15 m before it) is not.
+        assert!(!committed_to_a_junction(&crossing_car(15.0, 6.0), &nav));
+        // One inside the junction is, one leaving the junction behind it is not.
+        let mut inside = crossing_car(-12.0, 8.0);
+        assert!(committed_to_a_junction(&inside, &nav));
+        inside.position_m[1] = 20.0;
+        assert!(!committed_to_a_junction(&inside, &nav));
+        // People are read with their own horizon.
+        let mut walker = crossing_car(5.0, 12.0);
+        walker.class = ObjectClass::Pedestrian;
+        assert!(!committed_to_a_junction(&walker, &nav));
+    }
+
+    #[test]
+    fn a_red_light_runner_timed_to_meet_the_expert_is_a_hazard_in_time() {
+        // The ego 40 m before the crossing at 14 m/s (2.9 s); the runner 18 m before its line at
+        // 12 m/s, whose centre reaches the ego's lane in about 2.9 s too.
+        let mut nav = nav();
+        nav.path = LanePath::new(vec![[20.0, 0.0], [200.0, 0.0]], false);
+        let runner = crossing_car(16.0, 12.0);
+        let hazards = actor_hazards(std::slice::from_ref(&runner), &nav);
+        assert!(
+            hazards
+                .iter()
+                .any(|h| matches!(h, ActorHazard::Stop { .. })),
+            "the runner is a reason to stop"
+        );
+    }
 }

@@ -46,14 +46,31 @@ pub(super) fn runs_into<'a>(
         if needs < ORDINARY_BRAKE_MPS2 {
             return false;
         }
-        (1..=(HORIZON_S / STEP_S) as u32).any(|k| {
+        // Where they are relative to the ego at each step; between steps both move straight,
+        // so the closest approach within a step is the distance from the origin to the segment
+        // between its ends (sampled points alone skipped the meeting when the two closed by
+        // more than `MEET_M` a step).
+        let relative = |k: u32| {
             let t = f64::from(k) * STEP_S;
-            let theirs = [
-                a.position_m[0] + c * a.speed_mps * t,
-                a.position_m[1] + s * a.speed_mps * t,
-            ];
             let ours = nav.path.point_at(nav.progress_m + ego_speed * t);
-            (theirs[0] - ours[0]).hypot(theirs[1] - ours[1]) < MEET_M
-        })
+            [
+                a.position_m[0] + c * a.speed_mps * t - ours[0],
+                a.position_m[1] + s * a.speed_mps * t - ours[1],
+            ]
+        };
+        (1..=(HORIZON_S / STEP_S) as u32)
+            .any(|k| distance_to_segment(relative(k - 1), relative(k)) < MEET_M)
     })
+}
+
+/// The distance from the origin to the segment from `a` to `b`.
+fn distance_to_segment(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len2 = d[0] * d[0] + d[1] * d[1];
+    let t = if len2 > 0.0 {
+        (-(a[0] * d[0] + a[1] * d[1]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a[0] + t * d[0]).hypot(a[1] + t * d[1])
 }

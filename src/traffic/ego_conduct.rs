@@ -6,8 +6,8 @@
 //! The ego's approach is the driving lane nearest its position and heading; it enters the
 //! junction when its front bumper passes the lane's stop line (a stop sign's line by more than
 //! [`STOP_OVERRUN_M`]: a stand that far past it is the sign's stop, as the infraction monitor
-//! counts it), and the verdict holds until it is
-//! on another lane before that lane's stop line (the junction left behind).
+//! counts it), and the verdict holds until it is on another lane before that lane's stop line
+//! (the junction left behind).
 //!
 //! At an all-way stop the drivers also keep the order of arrival with the ego, as people do:
 //! an ego that stood at its line before a driver reached its own has the turn
