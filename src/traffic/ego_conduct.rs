@@ -124,19 +124,21 @@ impl EgoConduct {
             net.lanes[c].conflicts.contains(&connector)
                 || net.lanes[c].successors == theirs.successors
         };
+        // A left turn gives way to the ego's ways straight on or right.
+        let turning_across = || {
+            theirs.turn == Some(Turn::Left)
+                && mine
+                    .successors
+                    .iter()
+                    .any(|&c| net.lanes[c].turn != Some(Turn::Left) && crosses(c))
+        };
         match (mine.end_control, their_approach.end_control) {
             (EndControl::None, EndControl::Stop { .. }) => {
                 mine.successors.iter().any(|&c| crosses(c))
             }
-            (EndControl::None, EndControl::None)
-            | (EndControl::Signal { .. }, EndControl::Signal { .. })
-                if theirs.turn == Some(Turn::Left)
-                    && (mine.end_control == EndControl::None
-                        || (green(mine.end_control) && green(their_approach.end_control))) =>
-            {
-                mine.successors
-                    .iter()
-                    .any(|&c| net.lanes[c].turn != Some(Turn::Left) && crosses(c))
+            (EndControl::None, EndControl::None) => turning_across(),
+            (ours @ EndControl::Signal { .. }, other @ EndControl::Signal { .. }) => {
+                green(ours) && green(other) && turning_across()
             }
             _ => false,
         }
