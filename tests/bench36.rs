@@ -63,7 +63,7 @@ fn bench36_covers_towns_conditions_scenario_kinds_and_deficit_classes() {
     let mean = summaries.iter().map(|s| s.length_m).sum::<f64>() / 36.0;
     assert!((1300.0..=1700.0).contains(&mean), "mean {mean:.0} m");
     assert_eq!(pairs.len(), 36, "every weather × daylight pair once");
-    for (town, _) in BUILTIN_TOWNS {
+    for town in rco::route::benchmark::BENCH36_TOWNS {
         assert_eq!(per_town.get(town), Some(&6), "{town}: {per_town:?}");
     }
     for k in ALL_KINDS {

@@ -199,8 +199,9 @@ impl Agent for Expert {
             // Yield before a left turn or an unsignalised entry.
             let entry = j.s_m - nav.progress_m - FRONT_BUMPER_M;
             // The route's approach has priority where it has no control (the others have stop
-            // signs); only a left turn yields to oncoming traffic.
-            let must_yield = j.turn == Turn::Left;
+            // signs); only a left turn yields to oncoming traffic, and entering a roundabout to
+            // the traffic on it.
+            let must_yield = j.turn == Turn::Left || j.roundabout;
             // Cross traffic that will not stop for its light or sign: hold before the junction.
             if entry > 0.5
                 && let Some(a) = super::expert_forecast::runs_into(&world.actors, &ego, nav, j)
@@ -219,7 +220,14 @@ impl Agent for Expert {
                     &mut why,
                 );
             }
-            if must_yield && entry > -1.0 && entry < 12.0 && !junction_clear(obs, j) {
+            let clear = || {
+                if j.roundabout {
+                    super::expert_forecast::ring_clear(&world.actors, &ego, j)
+                } else {
+                    junction_clear(obs, j)
+                }
+            };
+            if must_yield && entry > -1.0 && entry < 12.0 && !clear() {
                 consider(
                     entry + 2.0,
                     2.0,
@@ -468,6 +476,7 @@ mod tests {
                 control: None,
                 centre: [60.0, 0.0],
                 radius_m: 10.0,
+                roundabout: false,
             }],
         }
     }

@@ -2,7 +2,8 @@
 //! the route into the junction ahead that could no longer stop short of it at an ordinary
 //! braking (it is running its light or sign), and whose constant-velocity forecast meets the
 //! ego's own on the route within [`HORIZON_S`] (PDM-Lite forecasts the other vehicles the same
-//! way). The expert then holds before the junction until it has passed.
+//! way). The expert then holds before the junction until it has passed. And at a roundabout,
+//! whether the ring is clear of the traffic the ego must give way to.
 
 use super::{JunctionAhead, Navigation};
 use crate::traffic::ActorState;
@@ -73,4 +74,38 @@ fn distance_to_segment(a: [f64; 2], b: [f64; 2]) -> f64 {
         0.0
     };
     (a[0] + t * d[0]).hypot(a[1] + t * d[1])
+}
+
+/// Beyond the ring's outer edge, a vehicle still counts as on it (m): half a car's width and
+/// the swept corner of one entering.
+const ON_RING_MARGIN_M: f64 = 2.0;
+/// A vehicle on the ring up to this far round before the ego's entry is coming toward it.
+const UPSTREAM_RAD: f64 = 200.0 * std::f64::consts::PI / 180.0;
+/// A vehicle on the ring up to this far past the ego's entry is still in its way.
+const DOWNSTREAM_RAD: f64 = 30.0 * std::f64::consts::PI / 180.0;
+
+/// Whether the ego, about to enter roundabout `j`, has the ring clear: no vehicle or bicycle
+/// moving on it between [`UPSTREAM_RAD`] before the ego's entry (coming round toward it,
+/// counter-clockwise) and [`DOWNSTREAM_RAD`] past it. Those waiting to enter from other arms
+/// give way to the ego as it gives way to the ring.
+pub(super) fn ring_clear(actors: &[ActorState], ego: &EgoState, j: &JunctionAhead) -> bool {
+    let outer = crate::town::network::roundabout::ring_outer_from_clearance_m(j.radius_m);
+    let c = j.centre;
+    let entry = (ego.y_m - c[1]).atan2(ego.x_m - c[0]);
+    !actors.iter().any(|a| {
+        if !matches!(
+            a.class,
+            crate::kinds::ObjectClass::Vehicle | crate::kinds::ObjectClass::Bicycle
+        ) || a.speed_mps < 0.5
+        {
+            return false;
+        }
+        let d = (a.position_m[0] - c[0]).hypot(a.position_m[1] - c[1]);
+        if d > outer + ON_RING_MARGIN_M {
+            return false;
+        }
+        let at = (a.position_m[1] - c[1]).atan2(a.position_m[0] - c[0]);
+        let before = (entry - at).rem_euclid(std::f64::consts::TAU);
+        !(UPSTREAM_RAD..=std::f64::consts::TAU - DOWNSTREAM_RAD).contains(&before)
+    })
 }

@@ -112,6 +112,9 @@ pub struct JunctionAhead {
     pub centre: [f64; 2],
     /// Junction clearance radius (m).
     pub radius_m: f64,
+    /// Whether it is a roundabout (road geometry, which the map always gives): traffic on its
+    /// ring has the right of way over traffic entering.
+    pub roundabout: bool,
 }
 
 /// Navigation: the route and the map around it.
@@ -154,6 +157,7 @@ impl Navigation {
                     control: (priors == MapPriors::JunctionControl).then_some(control),
                     centre: node.spec.at,
                     radius_m: node.radius_m,
+                    roundabout: net.is_roundabout(j.node),
                 }
             })
             .collect();

@@ -22,7 +22,8 @@
 //! approach (read or not) — a signal whose whole assembly is painted over is not known at all.
 //! Stop signs count only when seen, in both settings; the map then says at which junction. After
 //! the full stop both wait for the vehicles they see moving in or toward the junction
-//! ([`super::cross_traffic`]).
+//! ([`super::cross_traffic`]); before entering a roundabout (road geometry, always known) both
+//! give way to the vehicles they see on it or about to reach it.
 
 use super::cross_traffic::blocking_vehicle;
 use super::tracks::{RoadUserTracks, to_car};
@@ -63,6 +64,11 @@ const STOP_SIGN_HOLD_S: f64 = 1.5;
 const GAP_S: f64 = 3.0;
 const SHORT_GAP_S: f64 = 1.5;
 const GAP_SHRINKS_AFTER_S: f64 = 20.0;
+/// The gap accepted before entering a roundabout (s): a vehicle on it, or one that reaches it
+/// sooner, has the right of way.
+const ROUNDABOUT_GAP_S: f64 = 2.0;
+/// How far before a roundabout's entry the base agents look for traffic to give way to (m).
+const ROUNDABOUT_LOOK_M: f64 = 25.0;
 
 /// How far ahead the cautious agent predicts the vehicles and bicycles it follows (s), as
 /// InterFuser's safety controller does; and the least speed it predicts from (m/s): below it a
@@ -518,10 +524,45 @@ impl Agent for PerceivedAgent {
         self.obstacles(obs, decel, margin, creeping, &mut plan);
         self.signal(obs, decel, &mut plan);
         self.stop_sign(obs, decel, &mut plan);
+        give_way_at_roundabout(&self.tracks, obs, decel, &mut plan);
         let action = self.actuate(obs, margin, creeping, &mut plan);
         self.stuck_rule(obs, creeping);
         self.reason = plan.why;
         action
+    }
+}
+
+/// Before entering a roundabout ahead (road geometry the map gives), give way to the vehicles
+/// seen moving on it or about to reach it within [`ROUNDABOUT_GAP_S`]: stand at the entry
+/// until none is. A car too close to stop gently goes on.
+fn give_way_at_roundabout(
+    tracks: &RoadUserTracks,
+    obs: &Observation<'_>,
+    decel: f64,
+    plan: &mut Plan,
+) {
+    let nav = obs.navigation;
+    let v = obs.ego.speed_mps.max(0.0);
+    let Some(j) = nav
+        .junctions
+        .iter()
+        .find(|j| j.roundabout && j.s_m > nav.progress_m)
+    else {
+        return;
+    };
+    let to_entry = j.s_m - nav.progress_m - FRONT_BUMPER_M;
+    if !(0.3..ROUNDABOUT_LOOK_M).contains(&to_entry) || to_entry < v * v / (2.0 * decel) {
+        return;
+    }
+    if let Some(why) = blocking_vehicle(&tracks.tracks(), j.centre, j.radius_m, ROUNDABOUT_GAP_S) {
+        plan.stop_within = plan.stop_within.min(to_entry - 0.3);
+        // At the entry it holds; further back it draws up to it.
+        let v = if to_entry < 1.5 {
+            0.0
+        } else {
+            stopping_speed(to_entry, 0.3, decel)
+        };
+        plan.cap(v, || format!("giving way at a roundabout: {why}"));
     }
 }
 

@@ -116,6 +116,7 @@ fn wait_at_stop_sign(
             control: Some(JunctionControl::Stop),
             centre: [8.0, 0.0],
             radius_m: 6.0,
+            roundabout: false,
         }],
     };
     drive_frames(style, &nav, 0.0, seconds, |t| {
@@ -208,4 +209,58 @@ fn the_cautious_agent_brakes_for_a_cyclist_that_will_cross_its_lane() {
     // predict, drives on.
     let (a, why) = drive(Style::Aggressive);
     assert!(a.brake == 0.0, "{a:?} ({why})");
+}
+
+/// A `style` agent standing 1 m before a roundabout's entry (ring centre 20 m ahead, clearance
+/// 15 m), for `seconds`, seeing what `ring` puts in each frame at `t`.
+fn wait_at_roundabout(
+    style: Style,
+    seconds: f64,
+    ring: impl Fn(f64) -> Vec<Detection>,
+) -> (Action, String) {
+    let nav = Navigation {
+        path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
+        progress_m: 10.0,
+        speed_limit_mps: 11.1,
+        junctions: vec![JunctionAhead {
+            s_m: 10.0 + FRONT_BUMPER_M + 1.0,
+            stop_line_s_m: 9.0 + FRONT_BUMPER_M,
+            turn: Turn::Straight,
+            control: Some(JunctionControl::None),
+            centre: [20.0 + FRONT_BUMPER_M, 0.0],
+            radius_m: 15.0,
+            roundabout: true,
+        }],
+    };
+    drive_frames(style, &nav, 0.0, seconds, ring)
+}
+
+#[test]
+fn before_a_roundabout_the_car_gives_way_to_a_vehicle_on_the_ring() {
+    for style in [Style::Aggressive, Style::Cautious] {
+        // An empty ring: it goes.
+        let (a, why) = wait_at_roundabout(style, 1.0, |_| vec![]);
+        assert!(a.throttle > 0.0, "{style:?}: {a:?} ({why})");
+        // A car circulating on the ring, 9 m from its centre, coming round from the left.
+        let circulating = |t: f64| {
+            let angle = std::f64::consts::FRAC_PI_2 - 0.6 * t;
+            let c = 20.0 + FRONT_BUMPER_M;
+            vec![seen(
+                ObjectClass::Vehicle,
+                c + 9.0 * angle.cos(),
+                9.0 * angle.sin(),
+            )]
+        };
+        let (a, why) = wait_at_roundabout(style, 1.0, circulating);
+        assert!(
+            why.starts_with("giving way at a roundabout"),
+            "{style:?}: {why}"
+        );
+        assert_eq!(a.throttle, 0.0, "{style:?}: {a:?}");
+        // A car standing at another entry does not hold it up.
+        let (a, why) = wait_at_roundabout(style, 1.0, |_| {
+            vec![seen(ObjectClass::Vehicle, 20.0 + FRONT_BUMPER_M, 16.0)]
+        });
+        assert!(a.throttle > 0.0, "{style:?}: {a:?} ({why})");
+    }
 }

@@ -18,6 +18,16 @@ macro_rules! bench36 {
     };
 }
 
+/// The towns of `bench36`, six routes each (`meadow`, added after, is not in it).
+pub const BENCH36_TOWNS: [&str; 6] = [
+    "downtown",
+    "suburb",
+    "arterial",
+    "hillside",
+    "expressway",
+    "oldtown",
+];
+
 /// The routes of `bench36`, in order: town by town, six each.
 pub const BENCH36: [(&str, &str); 36] = [
     bench36!("bench36_downtown_01"),

@@ -113,6 +113,13 @@ impl TownSpec {
             if let Some(s) = &n.signal {
                 timing(&format!("nodes[{i}] ({}).signal", n.id), s)?;
             }
+            if let Some(r) = n.island_radius_m {
+                let (lo, hi) = (
+                    *super::resolve::ISLAND_RADIUS_RANGE_M.start(),
+                    *super::resolve::ISLAND_RADIUS_RANGE_M.end(),
+                );
+                within(&format!("nodes[{i}] ({}).island_radius_m", n.id), r, lo, hi)?;
+            }
         }
         // Each via point is a bend node and one more straight piece; an arc has at most
         // `MAX_PIECES - 1` bends.

@@ -5,6 +5,7 @@ pub mod arc;
 pub mod compile;
 pub mod limits;
 pub mod network;
+pub mod resolve;
 pub mod scenery;
 pub mod spec;
 
@@ -18,7 +19,7 @@ use crate::kinds::atmosphere::Atmosphere;
 use crate::sim::MjcfSource;
 
 /// The towns that ship with rco, embedded so the binary runs from anywhere.
-pub const BUILTIN_TOWNS: [(&str, &str); 6] = [
+pub const BUILTIN_TOWNS: [(&str, &str); 7] = [
     ("downtown", include_str!("../../worlds/towns/downtown.toml")),
     ("suburb", include_str!("../../worlds/towns/suburb.toml")),
     ("arterial", include_str!("../../worlds/towns/arterial.toml")),
@@ -28,6 +29,7 @@ pub const BUILTIN_TOWNS: [(&str, &str); 6] = [
         include_str!("../../worlds/towns/expressway.toml"),
     ),
     ("oldtown", include_str!("../../worlds/towns/oldtown.toml")),
+    ("meadow", include_str!("../../worlds/towns/meadow.toml")),
 ];
 
 /// A loaded town: its spec, network and scenery.

@@ -96,7 +96,8 @@ impl EgoConduct {
     /// [`PRIORITY_GAP_S`], and one of its ways through crosses or joins `connector`; and either
     /// the driver leaves a stop sign (the ego is on the priority road), or the driver turns left
     /// across the ego's way straight on or right from an approach controlled like the ego's
-    /// (both uncontrolled, or both on green): a left turn gives way to oncoming traffic.
+    /// (both uncontrolled, or both on green): a left turn gives way to oncoming traffic. Never
+    /// at a roundabout.
     pub fn has_priority_over(
         &self,
         net: &Network,
@@ -107,7 +108,9 @@ impl EgoConduct {
             return false;
         };
         let (mine, theirs) = (&net.lanes[approach], &net.lanes[connector]);
-        if arrival > PRIORITY_GAP_S || mine.node != theirs.node {
+        // At a roundabout no approach has priority over another: whoever is on the ring has
+        // (the ego there is kept clear of by `junction_free`).
+        if arrival > PRIORITY_GAP_S || mine.node != theirs.node || net.is_roundabout(mine.node) {
             return false;
         }
         let green = |c: EndControl| match c {

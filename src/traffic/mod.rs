@@ -10,6 +10,7 @@ mod ego_conduct;
 pub mod lights;
 pub mod orders;
 mod population;
+mod ring;
 pub mod sidewalks;
 pub mod soak;
 mod stepping;

@@ -106,20 +106,18 @@ impl SidewalkGraph {
             }
         }
         // Around the corners of junctions: the left side of each arm to the right side of
-        // the next arm counter-clockwise, around the outside of an outside corner.
+        // the next arm counter-clockwise, around the outside of an outside corner or of a
+        // roundabout.
         for ni in 0..net.nodes.len() {
             for i in 0..net.nodes[ni].arms.len() {
-                let Some((pa, pb, outer)) = sidewalk_corner(net, ni, i) else {
+                let Some((pa, pb, between)) = sidewalk_corner(net, ni, i) else {
                     continue;
                 };
-                let (na, nb) = (g.node(pa), g.node(pb));
-                match outer {
-                    None => g.link(na, nb, WalkKind::Sidewalk),
-                    Some(x) => {
-                        let nx = g.node(x);
-                        g.link(na, nx, WalkKind::Sidewalk);
-                        g.link(nx, nb, WalkKind::Sidewalk);
-                    }
+                let mut prev = g.node(pa);
+                for x in between.into_iter().chain(std::iter::once(pb)) {
+                    let next = g.node(x);
+                    g.link(prev, next, WalkKind::Sidewalk);
+                    prev = next;
                 }
             }
         }

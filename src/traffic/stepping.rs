@@ -321,7 +321,12 @@ impl TrafficView for DriveState<'_> {
                 .get(c)
                 .is_some_and(|v| v.iter().any(|o| *o != who))
         };
-        if l.conflicts.iter().any(taken_by_other) {
+        let taken = if self.net.is_roundabout(l.node) {
+            super::ring::ring_taken(self.net, &self.occupied, &self.lane_occupants, lane, who)
+        } else {
+            l.conflicts.iter().any(taken_by_other)
+        };
+        if taken {
             return false;
         }
         // Only the first driver before the junction on the approach reserves: one queued

@@ -1,4 +1,4 @@
-//! `rco towns`: the built-in towns with their lane km, junctions, signals, stop signs,
+//! `rco towns`: the built-in towns with their lane km, junctions, signals, stop signs, roundabouts,
 //! crosswalks and scenery.
 
 #[derive(clap::Args, Debug)]
@@ -21,6 +21,7 @@ pub fn towns(args: &TownsArgs) -> anyhow::Result<()> {
             "junctions": n.nodes.iter().filter(|x| x.arms.len() >= 3).count(),
             "signals": n.signals.len(),
             "stop_signs": n.stop_signs.len(),
+            "roundabouts": (0..n.nodes.len()).filter(|&i| n.is_roundabout(i)).count(),
             "crosswalks": n.crosswalks.len(),
             "bike_lanes": n.lanes.iter().any(|l| l.kind == rco::town::LaneKind::Bike),
             "buildings": t.scenery.buildings.len(),
@@ -34,12 +35,13 @@ pub fn towns(args: &TownsArgs) -> anyhow::Result<()> {
     }
     for r in &rows {
         println!(
-            "{:10} {:5} km lanes, {} junctions ({} signals, {} stop signs), {} crosswalks, {} buildings, {} trees, {} parked cars",
+            "{:10} {:5} km lanes, {} junctions ({} signals, {} stop signs, {} roundabouts), {} crosswalks, {} buildings, {} trees, {} parked cars",
             r["name"].as_str().unwrap_or(""),
             r["lane_km"],
             r["junctions"],
             r["signals"],
             r["stop_signs"],
+            r["roundabouts"],
             r["crosswalks"],
             r["buildings"],
             r["trees"],

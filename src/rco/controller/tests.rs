@@ -480,6 +480,7 @@ fn a_red_read_while_the_base_agent_drove_reaches_the_planner_once_the_head_is_ou
         control: None,
         centre: [40.0, 0.0],
         radius_m: 8.0,
+        roundabout: false,
     });
     fn obs(t: f64, nav: &Navigation) -> Observation<'_> {
         Observation {

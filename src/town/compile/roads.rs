@@ -1,8 +1,9 @@
 //! The paved surfaces of a town as three meshes: the road (carriageways, turnaround bulbs at
 //! dead ends, junction areas), the bike lanes and the sidewalks (along the roads, and the
-//! corner pads or walkways around each junction).
+//! corner pads or walkways around each junction, a roundabout's island).
 
 use crate::sim::mesh::TriMesh;
+use crate::town::Control;
 use crate::town::network::{BIKE_LANE_M, LaneKind, Network, lane_offset_m, sidewalk_corner, v2};
 
 /// The road, bike-lane and sidewalk meshes.
@@ -116,6 +117,17 @@ fn junctions(net: &Network, road: &mut TriMesh, sidewalk: &mut TriMesh) {
             v2::add(c, v2::add(v2::scale(d0, -h), v2::scale(d1, h))),
         ];
         road.add_polygon_slab(&sq, -0.03, 0.0);
+        if n.spec.control == Control::Roundabout {
+            // The central island, kerbed like a sidewalk.
+            let r = n.spec.island_radius_m;
+            let island: Vec<[f64; 2]> = (0..32)
+                .map(|k| {
+                    let a = f64::from(k) * std::f64::consts::TAU / 32.0;
+                    [c[0] + r * a.cos(), c[1] + r * a.sin()]
+                })
+                .collect();
+            sidewalk.add_polygon_slab(&island, -0.03, 0.15);
+        }
         corners(net, ni, sidewalk);
     }
 }
@@ -129,13 +141,17 @@ fn corners(net: &Network, ni: usize, sidewalk: &mut TriMesh) {
         let (ra, ua) = n.arms[i];
         let (rb, ub) = n.arms[(i + 1) % n.arms.len()];
         let (a, b) = (&net.roads[ra], &net.roads[rb]);
-        let Some((pa, pb, outer)) = sidewalk_corner(net, ni, i) else {
+        let Some((pa, pb, between)) = sidewalk_corner(net, ni, i) else {
             continue;
         };
-        if let Some(x) = outer {
+        if !between.is_empty() || n.spec.control == Control::Roundabout {
             let w = a.spec.sidewalk_m.min(b.spec.sidewalk_m);
-            sidewalk.add_strip(pa, x, w / 2.0, -0.03, 0.15, w / 2.0);
-            sidewalk.add_strip(x, pb, w / 2.0, -0.03, 0.15, w / 2.0);
+            let mut points = vec![pa];
+            points.extend(between);
+            points.push(pb);
+            for s in points.windows(2) {
+                sidewalk.add_strip(s[0], s[1], w / 2.0, -0.03, 0.15, w / 2.0);
+            }
             continue;
         }
         // Left of arm a (toward arm b, counter-clockwise) and right of arm b.

@@ -59,6 +59,11 @@ impl Network {
                 0.0
             } else {
                 MIN_JUNCTION_RADIUS_M
+            })
+            .max(if n.spec.control == Control::Roundabout {
+                roundabout::clearance_m(n.spec.island_radius_m)
+            } else {
+                0.0
             });
         }
         for r in &mut roads {
@@ -160,7 +165,7 @@ impl Network {
                         }
                     }
                 }
-                Control::None => {}
+                Control::None | Control::Roundabout => {}
             }
         }
     }

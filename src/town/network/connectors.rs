@@ -1,10 +1,11 @@
 //! The lanes through junctions: for every pair of arriving and leaving roads at a node, the turn
 //! it makes and which lanes connect (right from the kerb lane, left from the innermost,
 //! straight lane to lane, bike lane to bike lane; at bends and turnarounds every lane goes on),
-//! each connector a curve from lane end to lane start; and which connectors conflict.
+//! each connector a curve from lane end to lane start (at a roundabout, the way round its
+//! island: [`super::roundabout`]); and which connectors conflict.
 
 use super::geometry::{bezier, v2};
-use super::{EndControl, Lane, LaneKind, Network, Turn, turnaround};
+use super::{EndControl, Lane, LaneKind, Network, Turn, roundabout, turnaround};
 use crate::control::LanePath;
 
 /// A connection to make: from lane, to lane, the turn.
@@ -23,9 +24,14 @@ impl Network {
     fn connections_at(&self, ni: usize) -> Vec<Connection> {
         let (incoming, outgoing) = self.lanes_at(ni);
         let dead_end = self.nodes[ni].arms.len() == 1;
+        let roundabout = self.is_roundabout(ni);
         let mut new: Vec<Connection> = Vec::new();
         for (in_road, in_lanes) in &incoming {
             for (out_road, out_lanes) in &outgoing {
+                if roundabout {
+                    self.through_roundabout(*in_road, *out_road, in_lanes, out_lanes, &mut new);
+                    continue;
+                }
                 if in_road == out_road && !dead_end {
                     continue;
                 }
@@ -156,8 +162,33 @@ impl Network {
         }
     }
 
+    /// A roundabout (one lane each way on every road): the kerb lane to the kerb lane, bike
+    /// lanes as straight on at a junction, the turn by how far round the ring the exit is; back
+    /// out of the arm it came in by too.
+    fn through_roundabout(
+        &self,
+        in_road: usize,
+        out_road: usize,
+        in_lanes: &[usize],
+        out_lanes: &[usize],
+        new: &mut Vec<Connection>,
+    ) {
+        let (Some(&probe_in), Some(&probe_out)) = (in_lanes.first(), out_lanes.first()) else {
+            return;
+        };
+        let turn = roundabout::turn(
+            v2::scale(self.lane_dir(probe_in), -1.0),
+            self.lane_dir(probe_out),
+            in_road == out_road,
+        );
+        let mut lanes = Vec::new();
+        self.through_junction(in_lanes, out_lanes, Turn::Straight, &mut lanes);
+        new.extend(lanes.into_iter().map(|(from, to, _)| (from, to, turn)));
+    }
+
     /// Adds the connector lane `from` → `to` through node `ni`: a cubic curve (a turnaround
-    /// loop for U-turns), at most 25 km/h when it turns.
+    /// loop for U-turns, the way round the island at a roundabout), at most 25 km/h when it
+    /// turns (a roundabout's ring speed on all of its connectors).
     fn add_connector(&mut self, ni: usize, from: usize, to: usize, turn: Turn) {
         let p0 = *self.lanes[from].path.points().last().unwrap_or(&[0.0, 0.0]);
         let p3 = *self.lanes[to].path.points().first().unwrap_or(&[0.0, 0.0]);
@@ -169,7 +200,11 @@ impl Network {
         } else {
             d / 2.6
         };
-        let pts = if turn == Turn::UTurn {
+        let roundabout = self.is_roundabout(ni);
+        let island = self.nodes[ni].spec.island_radius_m;
+        let pts = if roundabout {
+            roundabout::path(self.nodes[ni].spec.at, island, p0, p3)
+        } else if turn == Turn::UTurn {
             turnaround(p0, p3, din)
         } else {
             bezier(
@@ -182,6 +217,9 @@ impl Network {
         };
         let id = self.lanes.len();
         let speed = match turn {
+            _ if roundabout => self.lanes[from]
+                .speed_limit_mps
+                .min(roundabout::ring_speed_mps(island)),
             Turn::Straight => self.lanes[from].speed_limit_mps,
             _ => self.lanes[from].speed_limit_mps.min(25.0 / 3.6),
         };

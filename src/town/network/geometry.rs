@@ -47,9 +47,9 @@ pub(crate) mod v2 {
     }
 }
 
-/// A sidewalk corner: the two sidewalk centre points and, for an outside corner, where the
-/// sidewalks meet behind the junction.
-pub type SidewalkCorner = ([f64; 2], [f64; 2], Option<[f64; 2]>);
+/// A sidewalk corner: the two sidewalk centre points at the junction's edge and the points the
+/// sidewalk passes between them (none where it goes straight across an inside corner).
+pub type SidewalkCorner = ([f64; 2], [f64; 2], Vec<[f64; 2]>);
 
 /// The counter-clockwise angle from direction `a` to direction `b`, in 0..2π.
 pub fn ccw_angle(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -60,7 +60,8 @@ pub fn ccw_angle(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 /// The sidewalk corner between arm `a` (its left side) and the next arm counter-clockwise
 /// `b` (its right side) at a node: the two sidewalk centre points at the junction's edge and,
-/// for an outside corner (more than 180°), the point where the two sidewalks meet behind it.
+/// for an outside corner (more than 180°), the point where the two sidewalks meet behind it;
+/// round a roundabout, points on the circle through them every 15° at most.
 pub fn sidewalk_corner(net: &Network, node: usize, i: usize) -> Option<SidewalkCorner> {
     let n = &net.nodes[node];
     if n.arms.len() < 2 {
@@ -81,17 +82,36 @@ pub fn sidewalk_corner(net: &Network, node: usize, i: usize) -> Option<SidewalkC
         v2::add(n.spec.at, v2::scale(ub, n.radius_m)),
         v2::scale(v2::right(ub), b.half_width_m + b.spec.sidewalk_m / 2.0),
     );
+    if n.spec.control == super::Control::Roundabout {
+        return Some((pa, pb, around(n.spec.at, pa, pb)));
+    }
     if ccw_angle(ua, ub) <= std::f64::consts::PI {
-        return Some((pa, pb, None));
+        return Some((pa, pb, vec![]));
     }
     let denom = v2::cross(ua, ub);
     let outer = if denom.abs() < 1e-6 {
-        None
+        vec![]
     } else {
         let t = v2::cross(v2::sub(pb, pa), ub) / denom;
-        Some(v2::add(pa, v2::scale(ua, t)))
+        vec![v2::add(pa, v2::scale(ua, t))]
     };
     Some((pa, pb, outer))
+}
+
+/// Points strictly between `a` and `b` on the circle about `centre` through `a`, going
+/// counter-clockwise, at most 15° apart.
+fn around(centre: [f64; 2], a: [f64; 2], b: [f64; 2]) -> Vec<[f64; 2]> {
+    let r = v2::dist(a, centre);
+    let angle = |p: [f64; 2]| (p[1] - centre[1]).atan2(p[0] - centre[0]);
+    let a0 = angle(a);
+    let span = (angle(b) - a0).rem_euclid(std::f64::consts::TAU);
+    let steps = (span / 15f64.to_radians()).ceil().max(1.0) as usize;
+    (1..steps)
+        .map(|k| {
+            let t = a0 + span * k as f64 / steps as f64;
+            v2::add(centre, [r * t.cos(), r * t.sin()])
+        })
+        .collect()
 }
 
 /// Offset of a lane's centre to the right of the road centre line (m).

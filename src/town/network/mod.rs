@@ -8,10 +8,12 @@
 //! | `geometry` | 2-D vectors, lane offsets, sidewalk corners, turnaround and connector curves |
 //! | `build` | roads, junction clearances, control, road lanes, crosswalks |
 //! | `connectors` | the lanes through junctions (which turns, which lanes) and their conflicts |
+//! | `roundabout` | a roundabout's size, turns and the paths round its island |
 
 mod build;
 mod connectors;
 mod geometry;
+pub mod roundabout;
 
 pub(crate) use geometry::v2;
 pub use geometry::{

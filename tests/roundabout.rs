@@ -1,0 +1,200 @@
+//! Protects the roundabout junction type: its connectors go counter-clockwise round the island
+//! and never over it, every exit is reachable from every entry, the ways that share the ring
+//! conflict (entering traffic gives way to traffic on it), the sidewalk goes round it, a town
+//! file that asks for an impossible roundabout is an error that says why, and the expert drives
+//! a route through both of `meadow`'s roundabouts clean on three seeds.
+
+use std::collections::BTreeSet;
+
+use rco::agent::AgentKind;
+use rco::closed_loop::{RunConfig, run};
+use rco::town::network::roundabout::{ring_outer_m, ring_radius_m};
+use rco::town::{LaneKind, Town, TownSpecError, Turn};
+
+fn angle(p: [f64; 2], c: [f64; 2]) -> f64 {
+    (p[1] - c[1]).atan2(p[0] - c[0])
+}
+
+#[test]
+fn meadow_s_roundabouts_go_counter_clockwise_round_their_islands() {
+    let town = Town::load("meadow").expect("loads");
+    let net = &town.network;
+    let roundabouts: Vec<usize> = (0..net.nodes.len())
+        .filter(|&i| net.is_roundabout(i))
+        .collect();
+    assert_eq!(roundabouts.len(), 2);
+    for &ni in &roundabouts {
+        let node = &net.nodes[ni];
+        let (c, island) = (node.spec.at, node.spec.island_radius_m);
+        let connectors: Vec<_> = net
+            .lanes
+            .iter()
+            .filter(|l| l.kind == LaneKind::Connector && l.node == ni)
+            .collect();
+        let arms = node.arms.len();
+        // Every arriving lane reaches every arm, its own included (once round).
+        assert_eq!(connectors.len(), arms * arms, "{}", node.spec.id);
+        let turns: BTreeSet<_> = connectors.iter().filter_map(|l| l.turn).collect();
+        assert!(turns.contains(&Turn::Right) && turns.contains(&Turn::UTurn));
+        for l in &connectors {
+            let pts = l.path.points();
+            let mut turned = 0.0;
+            for w in pts.windows(2) {
+                let d = ((w[0][0] - c[0]).powi(2) + (w[0][1] - c[1]).powi(2)).sqrt();
+                assert!(d > island + 1.5, "{}: a point {d:.1} m out", node.spec.id);
+                let step = angle(w[1], c) - angle(w[0], c);
+                turned += step.sin().atan2(step.cos());
+            }
+            assert!(
+                turned > 0.0,
+                "{}: lane {} goes clockwise",
+                node.spec.id,
+                l.id
+            );
+            assert!(l.speed_limit_mps <= 25.0 / 3.6 + 1e-9);
+            // The way onto the ring conflicts with every way that passes its entry.
+            let entry = pts
+                .iter()
+                .find(|p| {
+                    let d = ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt();
+                    (d - ring_radius_m(island)).abs() < 0.1
+                })
+                .expect("reaches the ring");
+            for other in &connectors {
+                let passes =
+                    other.path.points().iter().any(|q| {
+                        ((q[0] - entry[0]).powi(2) + (q[1] - entry[1]).powi(2)).sqrt() < 1.0
+                    });
+                if other.id != l.id && passes {
+                    assert!(
+                        l.conflicts.contains(&other.id),
+                        "{}: lane {} enters where {} circulates without a conflict",
+                        node.spec.id,
+                        l.id,
+                        other.id
+                    );
+                }
+            }
+        }
+        // Road lanes end outside the ring.
+        for l in net
+            .lanes
+            .iter()
+            .filter(|l| l.kind == LaneKind::Driving && l.node == ni)
+        {
+            let end = *l.path.points().last().expect("points");
+            let d = ((end[0] - c[0]).powi(2) + (end[1] - c[1]).powi(2)).sqrt();
+            assert!(d > ring_outer_m(island) + 3.0, "a lane ends {d:.1} m out");
+        }
+    }
+}
+
+#[test]
+fn the_sidewalk_goes_round_a_roundabout_not_across_it() {
+    let town = Town::load("meadow").expect("loads");
+    let net = &town.network;
+    for ni in (0..net.nodes.len()).filter(|&i| net.is_roundabout(i)) {
+        let node = &net.nodes[ni];
+        for i in 0..node.arms.len() {
+            let (pa, pb, between) =
+                rco::town::network::sidewalk_corner(net, ni, i).expect("sidewalks");
+            let mut points = vec![pa];
+            points.extend(between);
+            points.push(pb);
+            for w in points.windows(2) {
+                let mid = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
+                let d = ((mid[0] - node.spec.at[0]).powi(2) + (mid[1] - node.spec.at[1]).powi(2))
+                    .sqrt();
+                assert!(
+                    d > ring_outer_m(node.spec.island_radius_m) + 1.0,
+                    "{}: the sidewalk passes {d:.1} m from the centre",
+                    node.spec.id
+                );
+            }
+        }
+    }
+}
+
+/// A town of one roundabout at the origin with roads to `ends`, the roundabout's node lines
+/// and the roads' extra keys as given.
+fn roundabout_town(node_extra: &str, ends: &[[f64; 2]], road_extra: &str) -> String {
+    let mut text = format!("name = \"t\"\n[[nodes]]\nid = \"c\"\nat = [0, 0]\n{node_extra}\n");
+    for (k, e) in ends.iter().enumerate() {
+        text += &format!("[[nodes]]\nid = \"e{k}\"\nat = [{}, {}]\n", e[0], e[1]);
+        text += &format!("[[roads]]\nfrom = \"c\"\nto = \"e{k}\"\n{road_extra}\n");
+    }
+    text
+}
+
+fn invalid(text: &str) -> String {
+    match Town::from_text("t.toml", text) {
+        Err(e @ TownSpecError::Invalid { .. }) => e.to_string(),
+        other => panic!("not refused as invalid: {:?}", other.map(|t| t.spec.name)),
+    }
+}
+
+#[test]
+fn impossible_roundabouts_are_errors_that_say_why() {
+    let four = [[200.0, 0.0], [0.0, 200.0], [-200.0, 0.0], [0.0, -200.0]];
+    let ok = roundabout_town("control = \"roundabout\"", &four, "");
+    assert!(Town::from_text("t.toml", &ok).is_ok());
+    let e = invalid(&roundabout_town(
+        "control = \"roundabout\"",
+        &four,
+        "lanes_per_direction = 2",
+    ));
+    assert!(e.contains("one lane each way"), "{e}");
+    let e = invalid(&roundabout_town("control = \"roundabout\"", &four[..2], ""));
+    assert!(e.contains("at least three"), "{e}");
+    for radius in ["2", "60", "nan"] {
+        let e = invalid(&roundabout_town(
+            &format!("control = \"roundabout\"\nisland_radius_m = {radius}"),
+            &four,
+            "",
+        ));
+        assert!(e.contains("island_radius_m"), "{radius}: {e}");
+    }
+    let e = invalid(&roundabout_town("island_radius_m = 9", &four, ""));
+    assert!(e.contains("not a roundabout"), "{e}");
+    let crowded = [[200.0, 0.0], [173.2, 100.0], [-200.0, 0.0]];
+    let e = invalid(&roundabout_town("control = \"roundabout\"", &crowded, ""));
+    assert!(e.contains("apart"), "{e}");
+}
+
+#[test]
+fn the_expert_drives_through_both_roundabouts_on_three_seeds() {
+    let route = format!(
+        "{}/tests/fixtures/new_towns/meadow_01.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let (planned, town) = rco::route::Route::load(&route).expect("loads");
+    let through: BTreeSet<usize> = planned
+        .plan
+        .junctions
+        .iter()
+        .map(|j| j.node)
+        .filter(|&n| town.network.is_roundabout(n))
+        .collect();
+    assert_eq!(through.len(), 2, "the route goes through both roundabouts");
+    let mut failures = Vec::new();
+    for seed in 0..3 {
+        let config = RunConfig {
+            route: route.clone(),
+            agent: AgentKind::Expert,
+            seed,
+            ..Default::default()
+        };
+        let r = run(&config, |_, _, _| {}).expect("episode runs");
+        eprintln!(
+            "meadow_01 seed {seed}: RC {:.1} IS {:.3} ({}, {:.0} s) {:?}",
+            r.route_completion, r.infraction_score, r.status, r.game_time_s, r.infractions
+        );
+        if r.route_completion < 95.0 || r.infraction_score < 0.9 {
+            failures.push(format!(
+                "seed {seed}: RC {:.1} IS {:.3} {:?}",
+                r.route_completion, r.infraction_score, r.infractions
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
