@@ -67,8 +67,11 @@ const GAP_SHRINKS_AFTER_S: f64 = 20.0;
 /// The gap accepted before entering a roundabout (s): a vehicle on it, or one that reaches it
 /// sooner, has the right of way.
 const ROUNDABOUT_GAP_S: f64 = 2.0;
-/// How far before a roundabout's entry the base agents look for traffic to give way to (m).
+/// How far before a roundabout's entry the base agents slow and look for traffic to give way
+/// to (m).
 const ROUNDABOUT_LOOK_M: f64 = 25.0;
+/// The speed the base agents enter a roundabout at, at most (m/s).
+const ROUNDABOUT_ENTRY_MPS: f64 = 4.0;
 
 /// How far ahead the cautious agent predicts the vehicles and bicycles it follows (s), as
 /// InterFuser's safety controller does; and the least speed it predicts from (m/s): below it a
@@ -532,9 +535,10 @@ impl Agent for PerceivedAgent {
     }
 }
 
-/// Before entering a roundabout ahead (road geometry the map gives), give way to the vehicles
-/// seen moving on it or about to reach it within [`ROUNDABOUT_GAP_S`]: stand at the entry
-/// until none is. A car too close to stop gently goes on.
+/// Before entering a roundabout ahead (road geometry the map gives), slow to enter it at
+/// [`ROUNDABOUT_ENTRY_MPS`] and give way to the vehicles seen moving on it or about to reach it
+/// within [`ROUNDABOUT_GAP_S`]: stand at the entry until none is. A car too close to stop at
+/// the style's deceleration goes on.
 fn give_way_at_roundabout(
     tracks: &RoadUserTracks,
     obs: &Observation<'_>,
@@ -551,7 +555,14 @@ fn give_way_at_roundabout(
         return;
     };
     let to_entry = j.s_m - nav.progress_m - FRONT_BUMPER_M;
-    if !(0.3..ROUNDABOUT_LOOK_M).contains(&to_entry) || to_entry < v * v / (2.0 * decel) {
+    if !(0.3..ROUNDABOUT_LOOK_M).contains(&to_entry) {
+        return;
+    }
+    // Slow on the approach, at half the style's deceleration, to reach the entry at
+    // [`ROUNDABOUT_ENTRY_MPS`]: able to stop for the ring until a few metres before it.
+    let approach = (ROUNDABOUT_ENTRY_MPS.powi(2) + decel * to_entry).sqrt();
+    plan.cap(approach, || format!("approaching a roundabout, entry {to_entry:.1} m"));
+    if to_entry < v * v / (2.0 * decel) {
         return;
     }
     if let Some(why) = blocking_vehicle(&tracks.tracks(), j.centre, j.radius_m, ROUNDABOUT_GAP_S) {
