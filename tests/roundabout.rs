@@ -1,8 +1,10 @@
 //! Protects the roundabout junction type: its connectors go counter-clockwise round the island
 //! and never over it, every exit is reachable from every entry, the ways that share the ring
 //! conflict (entering traffic gives way to traffic on it), the sidewalk goes round it, a town
-//! file that asks for an impossible roundabout is an error that says why, and the expert drives
-//! a route through both of `meadow`'s roundabouts clean on three seeds.
+//! file that asks for an impossible roundabout is an error that says why, a roundabout written
+//! as a user might (five uneven roads, a bike lane, an arc) builds and carries traffic without
+//! collisions, and the expert drives a route through both of `meadow`'s roundabouts clean on
+//! three seeds.
 
 use std::collections::BTreeSet;
 
@@ -15,14 +17,14 @@ fn angle(p: [f64; 2], c: [f64; 2]) -> f64 {
     (p[1] - c[1]).atan2(p[0] - c[0])
 }
 
-#[test]
-fn meadow_s_roundabouts_go_counter_clockwise_round_their_islands() {
-    let town = Town::load("meadow").expect("loads");
-    let net = &town.network;
+/// Every roundabout of `net`: its connectors go counter-clockwise round the island and never
+/// over it, at most at 25 km/h, from every arriving lane to every arm; the way onto the ring
+/// conflicts with every way that passes its entry; the roads' lanes end outside the ring.
+/// Returns how many roundabouts there are.
+fn check_roundabouts(net: &rco::town::Network) -> usize {
     let roundabouts: Vec<usize> = (0..net.nodes.len())
         .filter(|&i| net.is_roundabout(i))
         .collect();
-    assert_eq!(roundabouts.len(), 2);
     for &ni in &roundabouts {
         let node = &net.nodes[ni];
         let (c, island) = (node.spec.at, node.spec.island_radius_m);
@@ -31,9 +33,19 @@ fn meadow_s_roundabouts_go_counter_clockwise_round_their_islands() {
             .iter()
             .filter(|l| l.kind == LaneKind::Connector && l.node == ni)
             .collect();
-        let arms = node.arms.len();
+        let arriving = net
+            .lanes
+            .iter()
+            .filter(|l| l.kind != LaneKind::Connector && l.node == ni)
+            .filter(|l| l.successors.iter().any(|s| net.lanes[*s].node == ni))
+            .count();
         // Every arriving lane reaches every arm, its own included (once round).
-        assert_eq!(connectors.len(), arms * arms, "{}", node.spec.id);
+        assert!(
+            connectors.len() >= arriving * node.arms.len(),
+            "{}: {} connectors for {arriving} arriving lanes",
+            node.spec.id,
+            connectors.len()
+        );
         let turns: BTreeSet<_> = connectors.iter().filter_map(|l| l.turn).collect();
         assert!(turns.contains(&Turn::Right) && turns.contains(&Turn::UTurn));
         for l in &connectors {
@@ -87,6 +99,81 @@ fn meadow_s_roundabouts_go_counter_clockwise_round_their_islands() {
             assert!(d > ring_outer_m(island) + 3.0, "a lane ends {d:.1} m out");
         }
     }
+    roundabouts.len()
+}
+
+#[test]
+fn meadow_s_roundabouts_go_counter_clockwise_round_their_islands() {
+    let town = Town::load("meadow").expect("loads");
+    assert_eq!(check_roundabouts(&town.network), 2);
+}
+
+/// A town as someone else might write one: a roundabout of five roads at uneven angles round a
+/// 12 m island, one road with bike lanes, one curving in along an arc.
+const FIVE_ARMS: &str = r#"
+name = "five_arms"
+[road_defaults]
+speed_limit_kmh = 50
+[[nodes]]
+id = "hub"
+at = [1000, -500]
+control = "roundabout"
+island_radius_m = 12
+[[nodes]]
+id = "a"
+at = [1250, -500]
+[[nodes]]
+id = "b"
+at = [1105.7, -273.4]
+[[nodes]]
+id = "c"
+at = [783.5, -375]
+[[nodes]]
+id = "d"
+at = [795.2, -643.4]
+[[nodes]]
+id = "e"
+at = [1085.5, -734.9]
+[[roads]]
+from = "hub"
+to = "a"
+bike_lane = true
+[[roads]]
+from = "b"
+to = "hub"
+[[roads]]
+from = "hub"
+to = "c"
+arc_radius_m = 300
+[[roads]]
+from = "hub"
+to = "d"
+crosswalks_at = [0.5]
+[[roads]]
+from = "e"
+to = "hub"
+"#;
+
+#[test]
+fn a_roundabout_of_five_uneven_roads_builds_and_its_traffic_does_not_collide() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("five_arms.toml");
+    std::fs::write(&path, FIVE_ARMS).expect("writes");
+    let path = path.to_str().expect("utf-8 path");
+    let town = Town::load(path).expect("loads");
+    assert_eq!(check_roundabouts(&town.network), 1);
+    // Bicycles round the ring too: the bike lane's connectors.
+    assert!(town.network.lanes.iter().any(|l| {
+        l.kind == LaneKind::Connector
+            && town.network.is_roundabout(l.node)
+            && l.predecessors
+                .iter()
+                .any(|&p| town.network.lanes[p].kind == LaneKind::Bike)
+    }));
+    let r =
+        rco::traffic::soak::run(path, rco::traffic::Density::High, 3, 120.0).expect("soak runs");
+    assert_eq!(r.vehicle_collisions, 0, "{r:?}");
+    assert!(r.moving_share > 0.85, "{r:?}");
 }
 
 #[test]

@@ -561,7 +561,9 @@ fn give_way_at_roundabout(
     // Slow on the approach, at half the style's deceleration, to reach the entry at
     // [`ROUNDABOUT_ENTRY_MPS`]: able to stop for the ring until a few metres before it.
     let approach = (ROUNDABOUT_ENTRY_MPS.powi(2) + decel * to_entry).sqrt();
-    plan.cap(approach, || format!("approaching a roundabout, entry {to_entry:.1} m"));
+    plan.cap(approach, || {
+        format!("approaching a roundabout, entry {to_entry:.1} m")
+    });
     if to_entry < v * v / (2.0 * decel) {
         return;
     }

@@ -4,7 +4,9 @@
 
 use crate::sim::mesh::TriMesh;
 use crate::town::Control;
-use crate::town::network::{BIKE_LANE_M, LaneKind, Network, lane_offset_m, sidewalk_corner, v2};
+use crate::town::network::{
+    BIKE_LANE_M, LaneKind, Network, circle, lane_offset_m, sidewalk_corner, v2,
+};
 
 /// The road, bike-lane and sidewalk meshes.
 pub(super) fn surfaces(net: &Network) -> (TriMesh, TriMesh, TriMesh) {
@@ -74,13 +76,7 @@ fn turnarounds(net: &Network, road: &mut TriMesh) {
         );
         let r = crate::town::network::TURNAROUND_RADIUS_M + 2.5;
         road.add_strip(n.spec.at, c, hw.max(r * 0.8), -0.03, 0.0, 0.0);
-        let disc: Vec<[f64; 2]> = (0..24)
-            .map(|k| {
-                let a = f64::from(k) * std::f64::consts::TAU / 24.0;
-                [c[0] + r * a.cos(), c[1] + r * a.sin()]
-            })
-            .collect();
-        road.add_polygon_slab(&disc, -0.03, 0.0);
+        road.add_polygon_slab(&circle(c, r, 24), -0.03, 0.0);
     }
 }
 
@@ -119,14 +115,7 @@ fn junctions(net: &Network, road: &mut TriMesh, sidewalk: &mut TriMesh) {
         road.add_polygon_slab(&sq, -0.03, 0.0);
         if n.spec.control == Control::Roundabout {
             // The central island, kerbed like a sidewalk.
-            let r = n.spec.island_radius_m;
-            let island: Vec<[f64; 2]> = (0..32)
-                .map(|k| {
-                    let a = f64::from(k) * std::f64::consts::TAU / 32.0;
-                    [c[0] + r * a.cos(), c[1] + r * a.sin()]
-                })
-                .collect();
-            sidewalk.add_polygon_slab(&island, -0.03, 0.15);
+            sidewalk.add_polygon_slab(&circle(c, n.spec.island_radius_m, 32), -0.03, 0.15);
         }
         corners(net, ni, sidewalk);
     }

@@ -98,6 +98,17 @@ pub fn sidewalk_corner(net: &Network, node: usize, i: usize) -> Option<SidewalkC
     Some((pa, pb, outer))
 }
 
+/// `n` points evenly round the circle of radius `r` about `centre`, counter-clockwise from
+/// its east.
+pub fn circle(centre: [f64; 2], r: f64, n: u32) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|k| {
+            let a = f64::from(k) * std::f64::consts::TAU / f64::from(n);
+            [centre[0] + r * a.cos(), centre[1] + r * a.sin()]
+        })
+        .collect()
+}
+
 /// Points strictly between `a` and `b` on the circle about `centre` through `a`, going
 /// counter-clockwise, at most 15° apart.
 fn around(centre: [f64; 2], a: [f64; 2], b: [f64; 2]) -> Vec<[f64; 2]> {

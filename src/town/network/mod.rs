@@ -17,7 +17,7 @@ pub mod roundabout;
 
 pub(crate) use geometry::v2;
 pub use geometry::{
-    SidewalkCorner, ccw_angle, lane_offset_m, parking_offset_m, sidewalk_corner, turnaround,
+    SidewalkCorner, ccw_angle, circle, lane_offset_m, parking_offset_m, sidewalk_corner, turnaround,
 };
 
 use serde::Serialize;
