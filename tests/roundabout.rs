@@ -249,6 +249,26 @@ fn impossible_roundabouts_are_errors_that_say_why() {
 }
 
 #[test]
+fn a_grid_of_roundabouts_loads_with_the_default_island() {
+    let text = "name = \"g\"\n[[grids]]\nprefix = \"r\"\nrows = 3\ncolumns = 3\n\
+                spacing_x_m = 150\nspacing_y_m = 150\ncontrol = \"roundabout\"\n";
+    let town = Town::from_text("g.toml", text).expect("loads");
+    // The five nodes with three or more roads are roundabouts; the corners are bends.
+    assert_eq!(check_roundabouts(&town.network), 5);
+    let islands: BTreeSet<u64> = town
+        .network
+        .nodes
+        .iter()
+        .filter(|n| n.spec.control == rco::town::Control::Roundabout)
+        .map(|n| n.spec.island_radius_m.to_bits())
+        .collect();
+    assert_eq!(
+        islands,
+        BTreeSet::from([rco::town::resolve::DEFAULT_ISLAND_RADIUS_M.to_bits()])
+    );
+}
+
+#[test]
 fn the_expert_drives_through_both_roundabouts_on_three_seeds() {
     let route = format!(
         "{}/tests/fixtures/new_towns/meadow_01.toml",

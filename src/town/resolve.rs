@@ -104,7 +104,11 @@ impl TownSpec {
                         control,
                         stop_from: vec![],
                         signal: self.signal_defaults,
-                        island_radius_m: 0.0,
+                        island_radius_m: if control == Control::Roundabout {
+                            DEFAULT_ISLAND_RADIUS_M
+                        } else {
+                            0.0
+                        },
                     });
                     if c + 1 < grid.columns {
                         roads_raw.push((
