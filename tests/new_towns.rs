@@ -1,6 +1,6 @@
-//! The three towns added for the wider benchmark (`hillside`: curving streets of polylines;
+//! The towns added for the wider benchmark (`hillside`: curving streets of polylines;
 //! `expressway`: three lanes each way at 80 km/h; `oldtown`: narrow streets and all-way
-//! stops): on a route through each (`tests/fixtures/new_towns/`, three scenarios apiece), the
+//! stops; `meadow`: roundabouts and arcs, through both roundabouts): on a route through each (`tests/fixtures/new_towns/`, three scenarios apiece), the
 //! expert completes with RC ≥ 95 and IS ≥ 0.9 on seeds 0–2, and every scenario of the route
 //! fires. The expert is privileged and does not render, so this runs at physics speed.
 
@@ -10,7 +10,7 @@ use rco::closed_loop::{RunConfig, run};
 #[test]
 fn the_expert_drives_a_route_in_each_new_town_on_three_seeds() {
     let mut failures = Vec::new();
-    for id in ["hillside_01", "expressway_01", "oldtown_01"] {
+    for id in ["hillside_01", "expressway_01", "oldtown_01", "meadow_01"] {
         let route = format!(
             "{}/tests/fixtures/new_towns/{id}.toml",
             env!("CARGO_MANIFEST_DIR")

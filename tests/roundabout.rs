@@ -3,15 +3,17 @@
 //! conflict (entering traffic gives way to traffic on it), the sidewalk goes round it, a town
 //! file that asks for an impossible roundabout is an error that says why, a roundabout written
 //! as a user might (five uneven roads, a bike lane, an arc) builds and carries traffic without
-//! collisions, and the expert drives a route through both of `meadow`'s roundabouts clean on
-//! three seeds.
+//! collisions, and `meadow_01` goes through both of `meadow`'s roundabouts (the expert drives
+//! it clean on three seeds in `tests/new_towns.rs`).
 
 use std::collections::BTreeSet;
 
-use rco::agent::AgentKind;
-use rco::closed_loop::{RunConfig, run};
 use rco::town::network::roundabout::{ring_outer_m, ring_radius_m};
 use rco::town::{LaneKind, Town, TownSpecError, Turn};
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
 
 fn angle(p: [f64; 2], c: [f64; 2]) -> f64 {
     (p[1] - c[1]).atan2(p[0] - c[0])
@@ -52,7 +54,7 @@ fn check_roundabouts(net: &rco::town::Network) -> usize {
             let pts = l.path.points();
             let mut turned = 0.0;
             for w in pts.windows(2) {
-                let d = ((w[0][0] - c[0]).powi(2) + (w[0][1] - c[1]).powi(2)).sqrt();
+                let d = dist(w[0], c);
                 assert!(d > island + 1.5, "{}: a point {d:.1} m out", node.spec.id);
                 let step = angle(w[1], c) - angle(w[0], c);
                 turned += step.sin().atan2(step.cos());
@@ -68,15 +70,12 @@ fn check_roundabouts(net: &rco::town::Network) -> usize {
             let entry = pts
                 .iter()
                 .find(|p| {
-                    let d = ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt();
+                    let d = dist(**p, c);
                     (d - ring_radius_m(island)).abs() < 0.1
                 })
                 .expect("reaches the ring");
             for other in &connectors {
-                let passes =
-                    other.path.points().iter().any(|q| {
-                        ((q[0] - entry[0]).powi(2) + (q[1] - entry[1]).powi(2)).sqrt() < 1.0
-                    });
+                let passes = other.path.points().iter().any(|q| dist(*q, *entry) < 1.0);
                 if other.id != l.id && passes {
                     assert!(
                         l.conflicts.contains(&other.id),
@@ -95,7 +94,7 @@ fn check_roundabouts(net: &rco::town::Network) -> usize {
             .filter(|l| l.kind == LaneKind::Driving && l.node == ni)
         {
             let end = *l.path.points().last().expect("points");
-            let d = ((end[0] - c[0]).powi(2) + (end[1] - c[1]).powi(2)).sqrt();
+            let d = dist(end, c);
             assert!(d > ring_outer_m(island) + 3.0, "a lane ends {d:.1} m out");
         }
     }
@@ -190,8 +189,7 @@ fn the_sidewalk_goes_round_a_roundabout_not_across_it() {
             points.push(pb);
             for w in points.windows(2) {
                 let mid = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
-                let d = ((mid[0] - node.spec.at[0]).powi(2) + (mid[1] - node.spec.at[1]).powi(2))
-                    .sqrt();
+                let d = dist(mid, node.spec.at);
                 assert!(
                     d > ring_outer_m(node.spec.island_radius_m) + 1.0,
                     "{}: the sidewalk passes {d:.1} m from the centre",
@@ -269,7 +267,7 @@ fn a_grid_of_roundabouts_loads_with_the_default_island() {
 }
 
 #[test]
-fn the_expert_drives_through_both_roundabouts_on_three_seeds() {
+fn meadow_01_goes_through_both_roundabouts() {
     let route = format!(
         "{}/tests/fixtures/new_towns/meadow_01.toml",
         env!("CARGO_MANIFEST_DIR")
@@ -283,25 +281,4 @@ fn the_expert_drives_through_both_roundabouts_on_three_seeds() {
         .filter(|&n| town.network.is_roundabout(n))
         .collect();
     assert_eq!(through.len(), 2, "the route goes through both roundabouts");
-    let mut failures = Vec::new();
-    for seed in 0..3 {
-        let config = RunConfig {
-            route: route.clone(),
-            agent: AgentKind::Expert,
-            seed,
-            ..Default::default()
-        };
-        let r = run(&config, |_, _, _| {}).expect("episode runs");
-        eprintln!(
-            "meadow_01 seed {seed}: RC {:.1} IS {:.3} ({}, {:.0} s) {:?}",
-            r.route_completion, r.infraction_score, r.status, r.game_time_s, r.infractions
-        );
-        if r.route_completion < 95.0 || r.infraction_score < 0.9 {
-            failures.push(format!(
-                "seed {seed}: RC {:.1} IS {:.3} {:?}",
-                r.route_completion, r.infraction_score, r.infractions
-            ));
-        }
-    }
-    assert!(failures.is_empty(), "{failures:#?}");
 }
