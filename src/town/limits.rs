@@ -55,6 +55,30 @@ fn position(key: &str, p: [f64; 2]) -> Result<(), String> {
 }
 
 impl TownSpec {
+    /// The `[[nodes]]` entries' numbers: positions, signal timings, island radii. Returns how
+    /// many new nodes (with a position) they add.
+    fn check_nodes(&self) -> Result<usize, String> {
+        let (lo, hi) = (
+            *super::resolve::ISLAND_RADIUS_RANGE_M.start(),
+            *super::resolve::ISLAND_RADIUS_RANGE_M.end(),
+        );
+        let mut added = 0;
+        for (i, n) in self.nodes.iter().enumerate() {
+            let key = format!("nodes[{i}] ({})", n.id);
+            if let Some(at) = n.at {
+                position(&format!("{key}.at"), at)?;
+                added += 1;
+            }
+            if let Some(s) = &n.signal {
+                timing(&format!("{key}.signal"), s)?;
+            }
+            if let Some(r) = n.island_radius_m {
+                within(&format!("{key}.island_radius_m"), r, lo, hi)?;
+            }
+        }
+        Ok(added)
+    }
+
     /// Checks every number and size of the file against the limits above (the geometry —
     /// node references, road lengths, crossings — is checked when the file is resolved).
     ///
@@ -105,22 +129,7 @@ impl TownSpec {
             nodes += r * c;
             roads += r * (c - 1) + c * (r - 1);
         }
-        for (i, n) in self.nodes.iter().enumerate() {
-            if let Some(at) = n.at {
-                position(&format!("nodes[{i}] ({}).at", n.id), at)?;
-                nodes += 1;
-            }
-            if let Some(s) = &n.signal {
-                timing(&format!("nodes[{i}] ({}).signal", n.id), s)?;
-            }
-            if let Some(r) = n.island_radius_m {
-                let (lo, hi) = (
-                    *super::resolve::ISLAND_RADIUS_RANGE_M.start(),
-                    *super::resolve::ISLAND_RADIUS_RANGE_M.end(),
-                );
-                within(&format!("nodes[{i}] ({}).island_radius_m", n.id), r, lo, hi)?;
-            }
-        }
+        nodes += self.check_nodes()?;
         // Each via point is a bend node and one more straight piece; an arc has at most
         // `MAX_PIECES - 1` bends.
         let via: usize = self

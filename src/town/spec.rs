@@ -6,8 +6,6 @@
 
 use serde::Deserialize;
 
-pub use super::resolve::{ResolvedNode, ResolvedRoad};
-
 /// A town file.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -22,7 +22,8 @@ pub use geometry::{
 
 use serde::Serialize;
 
-use super::spec::{Control, ResolvedNode, ResolvedRoad, SignalTiming};
+use super::resolve::{ResolvedNode, ResolvedRoad};
+use super::spec::{Control, SignalTiming};
 use crate::control::LanePath;
 
 /// Bike lane width (m).
