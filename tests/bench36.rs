@@ -2,7 +2,7 @@
 //! town, 0.8–2.8 km with a mean near 1.5 km, every weather × daylight pair once, at least three
 //! scenarios each, every scenario kind on at least four routes and every deficit class
 //! exercised by at least eight; each file is exactly what `rco make-route` writes from its own
-//! header line; the generator makes valid routes on every town (and on a town written outside
+//! header line, with only the static obstacles `scripts/make-bench36` appends after it; the generator makes valid routes on every town (and on a town written outside
 //! the project) and says why when it cannot.
 //!
 //! The expert's table over bench36 (108 episodes, about 12 minutes here) is ignored by default:
@@ -16,18 +16,6 @@ use rco::route::generate::{GenerateError, GenerateOptions, generate, header, to_
 use rco::route::{ScenarioKind, benchmark};
 use rco::town::{BUILTIN_TOWNS, Town};
 use rco::traffic::Density;
-
-const ALL_KINDS: [ScenarioKind; 9] = [
-    ScenarioKind::DynamicObjectCrossing,
-    ScenarioKind::CyclistCrossing,
-    ScenarioKind::RedLight,
-    ScenarioKind::StopCrossTraffic,
-    ScenarioKind::SlowLeadVehicle,
-    ScenarioKind::RedLightRunner,
-    ScenarioKind::PedestrianAtTurn,
-    ScenarioKind::ParkingCutIn,
-    ScenarioKind::HardBrakingLead,
-];
 
 #[test]
 fn bench36_covers_towns_conditions_scenario_kinds_and_deficit_classes() {
@@ -66,7 +54,7 @@ fn bench36_covers_towns_conditions_scenario_kinds_and_deficit_classes() {
     for town in rco::route::benchmark::BENCH36_TOWNS {
         assert_eq!(per_town.get(town), Some(&6), "{town}: {per_town:?}");
     }
-    for k in ALL_KINDS {
+    for k in ScenarioKind::ALL {
         let n = kinds.get(k.label()).copied().unwrap_or(0);
         assert!(n >= 4, "{} is on {n} routes: {kinds:?}", k.label());
     }
@@ -113,6 +101,9 @@ fn options_from_header(text: &str) -> GenerateOptions {
     }
 }
 
+/// The line before what `scripts/make-bench36` appends to a generated route.
+const APPENDED: &str = "# Appended by scripts/make-bench36 after generation.";
+
 #[test]
 fn every_bench36_file_is_what_make_route_writes_from_its_header() {
     let mut towns: BTreeMap<String, Town> = BTreeMap::new();
@@ -123,10 +114,24 @@ fn every_bench36_file_is_what_make_route_writes_from_its_header() {
             .entry(opts.town_ref.clone())
             .or_insert_with(|| Town::load(&opts.town_ref).expect("town"));
         let spec = generate(town, &opts).unwrap_or_else(|e| panic!("{id}: {e}"));
+        // What the script appends after generation: static obstacles only.
+        let (generated, appended) = match text.split_once(APPENDED) {
+            // The script writes a blank line before what it appends.
+            Some((g, a)) => (g.strip_suffix('\n').unwrap_or(g), a),
+            None => (text, ""),
+        };
         assert_eq!(
             to_toml(&spec, &header(&opts)),
-            text,
+            generated,
             "{id} differs from what scripts/make-bench36 writes: regenerate it"
+        );
+        let appended_kinds: Vec<&str> = appended
+            .lines()
+            .filter_map(|l| l.strip_prefix("kind = "))
+            .collect();
+        assert!(
+            appended_kinds.iter().all(|k| *k == "\"static_obstacle\""),
+            "{id}: only static obstacles are appended: {appended_kinds:?}"
         );
     }
 }

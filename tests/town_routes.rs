@@ -392,3 +392,33 @@ fn a_route_finds_its_town_file_beside_it() {
         .count();
     assert_eq!((signals, stops), (2, 3), "signals and stops on the route");
 }
+
+#[test]
+fn a_route_centre_line_follows_its_lanes_through_waypoints_in_the_middle_of_a_lane() {
+    // A waypoint in the middle of a lane once ended the route's piece on that lane there, and
+    // the centre line cut straight from it to the next piece (a chord across a curve). Every
+    // step of the centre line is now a lane's own sample (2 m) or a lane change (about 9 m).
+    let mut routes = builtin_routes().expect("built-in routes");
+    routes.extend(rco::route::benchmark::load("bench36").expect("bench36"));
+    for (route, _) in &routes {
+        let points = route.plan.path.points();
+        let longest = points
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .fold(0.0, f64::max);
+        assert!(longest < 10.0, "{}: a {longest:.1} m step", route.spec.id);
+        // The pieces cover the route end to end.
+        let covered: f64 = route
+            .plan
+            .pieces
+            .iter()
+            .map(|p| p.to_s_m - p.from_s_m)
+            .sum();
+        assert!(
+            covered > 0.9 * route.plan.length_m(),
+            "{}: pieces cover {covered:.0} of {:.0} m",
+            route.spec.id,
+            route.plan.length_m()
+        );
+    }
+}

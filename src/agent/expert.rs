@@ -9,6 +9,7 @@
 
 use serde::Serialize;
 
+use super::passing::{self, Advice, Passing, RoadUser};
 use super::{Agent, JunctionControl, Observation, stopping_speed};
 use crate::control::PathFollower;
 use crate::kinds::ObjectClass;
@@ -46,6 +47,7 @@ pub struct Expert {
     stopped_since_s: Option<f64>,
     reason: String,
     brake_reason: Option<BrakeReason>,
+    passing: Passing,
 }
 
 impl Expert {
@@ -57,6 +59,7 @@ impl Expert {
             stopped_since_s: None,
             reason: String::new(),
             brake_reason: None,
+            passing: Passing::default(),
         }
     }
 
@@ -98,6 +101,34 @@ impl Agent for Expert {
     }
 
     fn act(&mut self, obs: &Observation<'_>) -> Action {
+        let Some(world) = obs.privileged else {
+            self.reason = "no privileged state: braking".into();
+            self.brake_reason = None;
+            return Action::FULL_BRAKE;
+        };
+        let users: Vec<RoadUser> = world
+            .actors
+            .iter()
+            .filter(|a| matches!(a.class, ObjectClass::Vehicle | ObjectClass::Bicycle))
+            .map(|a| RoadUser {
+                at: a.position_m,
+                velocity_mps: [a.speed_mps * a.yaw_rad.cos(), a.speed_mps * a.yaw_rad.sin()],
+                size_m: a.size_m,
+            })
+            .collect();
+        let advice = self
+            .passing
+            .advise(obs.navigation, &obs.ego, obs.time_s, &users);
+        match &advice.navigation {
+            Some(nav) => self.drive(&obs.with_navigation(nav), &advice),
+            None => self.drive(obs, &advice),
+        }
+    }
+}
+
+impl Expert {
+    /// The action for this tick, on the navigation passing chose.
+    fn drive(&mut self, obs: &Observation<'_>, advice: &Advice) -> Action {
         let nav = obs.navigation;
         let ego = obs.ego;
         let v = ego.speed_mps.max(0.0);
@@ -111,6 +142,10 @@ impl Agent for Expert {
             .min(50.0 / 3.6)
             .min(nav.curve_speed_limit(40.0, 2.5, 2.5));
         let mut why = ("cruise".to_owned(), None);
+        if let Some(cap) = advice.speed_cap_mps.filter(|&c| c < target) {
+            target = cap;
+            why = ("passing a standing vehicle".to_owned(), None);
+        }
         // Where the car must stand at the latest (m ahead of its front), over every hazard.
         let stop_within = std::cell::Cell::new(f64::INFINITY);
         let consider = |gap: f64, margin: f64, what: Why, target: &mut f64, why: &mut Why| {
@@ -140,6 +175,16 @@ impl Agent for Expert {
                     }
                 }
             }
+        }
+        // A vehicle standing in the lane, to be passed: hold well short of it.
+        if let Some((at, gap)) = advice.hold
+            && let Some(a) = world
+                .actors
+                .iter()
+                .find(|a| (a.position_m[0] - at[0]).hypot(a.position_m[1] - at[1]) < 0.5)
+        {
+            let what = actor_reason(a, gap);
+            consider(gap, passing::HOLD_M, what, &mut target, &mut why);
         }
         // Junctions ahead.
         if let Some(j) = nav.junctions.iter().find(|j| {
@@ -469,6 +514,7 @@ mod tests {
             path: LanePath::new(vec![[0.0, 0.0], [200.0, 0.0]], false),
             progress_m: 0.0,
             speed_limit_mps: 13.9,
+            lanes_beside: vec![],
             junctions: vec![super::super::JunctionAhead {
                 s_m: 50.0,
                 stop_line_s_m: 46.0,

@@ -9,6 +9,7 @@ pub mod choice;
 pub mod cross_traffic;
 pub mod expert;
 mod expert_forecast;
+pub mod passing;
 pub mod perceived;
 pub mod python;
 pub mod tracks;
@@ -117,6 +118,18 @@ pub struct JunctionAhead {
     pub roundabout: bool,
 }
 
+/// A stretch of the route where a lane runs beside the route's lane in its direction (road
+/// geometry): where a car standing in the route's lane can be passed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LaneBeside {
+    /// Route distance where the stretch starts (m).
+    pub from_s_m: f64,
+    /// Route distance where it ends (m).
+    pub to_s_m: f64,
+    /// How far the lane beside is from the route's centre line (m, left positive).
+    pub offset_m: f64,
+}
+
 /// Navigation: the route and the map around it.
 #[derive(Debug, Clone)]
 pub struct Navigation {
@@ -128,6 +141,9 @@ pub struct Navigation {
     pub speed_limit_mps: f64,
     /// Junctions ahead within 120 m.
     pub junctions: Vec<JunctionAhead>,
+    /// Lanes beside the route's lane in its direction, on the route from 10 m behind the car to
+    /// 150 m ahead.
+    pub lanes_beside: Vec<LaneBeside>,
 }
 
 impl Navigation {
@@ -166,8 +182,44 @@ impl Navigation {
             progress_m,
             speed_limit_mps,
             junctions,
+            lanes_beside: lanes_beside(plan, net, progress_m - 10.0, progress_m + 150.0),
         }
     }
+
+    /// The offset of a lane beside the route's lane all the way from route distance `from_s_m`
+    /// to `to_s_m` (the left one where there are both), if there is one.
+    pub fn lane_beside(&self, from_s_m: f64, to_s_m: f64) -> Option<f64> {
+        self.lanes_beside
+            .iter()
+            .filter(|b| b.from_s_m <= from_s_m && b.to_s_m >= to_s_m)
+            .map(|b| b.offset_m)
+            .max_by(f64::total_cmp)
+    }
+}
+
+/// The lanes beside the route's road lanes (same direction) between route distances `from_s_m`
+/// and `to_s_m`, one entry per route piece and side.
+fn lanes_beside(plan: &RoutePlan, net: &Network, from_s_m: f64, to_s_m: f64) -> Vec<LaneBeside> {
+    let mut out = Vec::new();
+    for (piece, &start) in plan.pieces.iter().zip(&plan.piece_s_m) {
+        let end = start + (piece.to_s_m - piece.from_s_m);
+        let lane = &net.lanes[piece.lane];
+        if end < from_s_m || start > to_s_m || lane.kind != crate::town::network::LaneKind::Driving
+        {
+            continue;
+        }
+        let middle = plan.path.point_at(0.5 * (start + end));
+        for side in [lane.left, lane.right].into_iter().flatten() {
+            if let Some(foot) = net.lanes[side].path.project(middle) {
+                out.push(LaneBeside {
+                    from_s_m: start,
+                    to_s_m: end,
+                    offset_m: -foot.lateral_m,
+                });
+            }
+        }
+    }
+    out
 }
 
 impl Navigation {
@@ -257,6 +309,26 @@ pub struct Observation<'a> {
     pub navigation: &'a Navigation,
     /// Privileged state: the expert only.
     pub privileged: Option<&'a WorldState>,
+}
+
+impl<'a> Observation<'a> {
+    /// The same observation with another navigation (a pass's, `passing`).
+    pub fn with_navigation<'b>(&self, navigation: &'b Navigation) -> Observation<'b>
+    where
+        'a: 'b,
+    {
+        Observation {
+            time_s: self.time_s,
+            dt_s: self.dt_s,
+            ego: self.ego,
+            detections: self.detections,
+            perception_frame: self.perception_frame,
+            views: self.views,
+            stop_line_m: self.stop_line_m,
+            navigation,
+            privileged: self.privileged,
+        }
+    }
 }
 
 /// An agent.

@@ -102,6 +102,8 @@ pub struct PerceivedAgent {
     released_at: Option<i64>,
     /// The road users seen in the last frames, with their velocities.
     tracks: RoadUserTracks,
+    /// Passing a vehicle that stands in the lane.
+    passing: super::passing::Passing,
     reason: String,
 }
 
@@ -121,6 +123,7 @@ impl PerceivedAgent {
             heads_seen_at: None,
             released_at: None,
             tracks: RoadUserTracks::default(),
+            passing: Default::default(),
             reason: String::new(),
         }
     }
@@ -507,12 +510,16 @@ impl Agent for PerceivedAgent {
     }
 
     fn act(&mut self, obs: &Observation<'_>) -> Action {
+        self.tracks
+            .update(obs.perception_frame, obs.time_s, &obs.ego, obs.detections);
+        let users = super::passing::road_users(&self.tracks.tracks());
+        let advice = (self.passing).advise(obs.navigation, &obs.ego, obs.time_s, &users);
+        let swapped = advice.navigation.as_ref().map(|n| obs.with_navigation(n));
+        let obs = swapped.as_ref().unwrap_or(obs);
         let nav = obs.navigation;
         let v = obs.ego.speed_mps.max(0.0);
         let (cruise, decel, margin) = style_figures(self.style, nav.speed_limit_mps, v);
         let creeping = obs.time_s < self.creep_until_s;
-        self.tracks
-            .update(obs.perception_frame, obs.time_s, &obs.ego, obs.detections);
         let lateral = match self.style {
             Style::Aggressive => 3.0,
             Style::Cautious => 2.5,
@@ -524,6 +531,14 @@ impl Agent for PerceivedAgent {
             // Where the car must stand, if anywhere (m from its front, margin included).
             stop_within: f64::INFINITY,
         };
+        if let Some((_, gap)) = advice.hold {
+            plan.stop_for(gap, super::passing::HOLD_M, decel, || {
+                format!("holding short of a standing vehicle, {gap:.1} m ahead")
+            });
+        }
+        if let Some(cap) = advice.speed_cap_mps {
+            plan.cap(cap, || "passing a standing vehicle".into());
+        }
         self.obstacles(obs, decel, margin, creeping, &mut plan);
         self.signal(obs, decel, &mut plan);
         self.stop_sign(obs, decel, &mut plan);

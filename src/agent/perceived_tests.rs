@@ -53,6 +53,7 @@ fn act(style: Style, detections: &[Detection]) -> (Action, String) {
         path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
         progress_m: 10.0,
         speed_limit_mps: 13.9,
+        lanes_beside: vec![],
         junctions: vec![],
     };
     let obs = Observation {
@@ -109,6 +110,7 @@ fn wait_at_stop_sign(
         path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
         progress_m: 10.0,
         speed_limit_mps: 13.9,
+        lanes_beside: vec![],
         junctions: vec![JunctionAhead {
             s_m: 13.0,
             stop_line_s_m: 10.0 + FRONT_BUMPER_M + 0.5,
@@ -192,6 +194,7 @@ fn the_cautious_agent_brakes_for_a_cyclist_that_will_cross_its_lane() {
         path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
         progress_m: 10.0,
         speed_limit_mps: 13.9,
+        lanes_beside: vec![],
         junctions: vec![],
     };
     // From the right, 7 m ahead, toward the lane at 5 m/s: 3.5 m right of it at 0.5 s.
@@ -222,6 +225,7 @@ fn wait_at_roundabout(
         path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
         progress_m: 10.0,
         speed_limit_mps: 11.1,
+        lanes_beside: vec![],
         junctions: vec![JunctionAhead {
             s_m: 10.0 + FRONT_BUMPER_M + 1.0,
             stop_line_s_m: 9.0 + FRONT_BUMPER_M,

@@ -94,6 +94,44 @@ impl LanePath {
         best.map(|(_, p)| p)
     }
 
+    /// The path moved sideways between arc lengths `from_s_m` and `to_s_m` by `offset(s)` (m,
+    /// left positive), sampled every `step_m` there and as it was elsewhere: a lane change and
+    /// back drawn over the centre line. `offset` should be zero at both ends.
+    pub fn with_offset(
+        &self,
+        from_s_m: f64,
+        to_s_m: f64,
+        step_m: f64,
+        offset: impl Fn(f64) -> f64,
+    ) -> Self {
+        let mut points: Vec<[f64; 2]> = self
+            .points
+            .iter()
+            .zip(&self.s)
+            .filter(|&(_, &s)| s < from_s_m)
+            .map(|(p, _)| *p)
+            .collect();
+        let mut s = from_s_m.max(0.0);
+        let end = to_s_m.min(self.length_m());
+        while s <= end {
+            let (a, b) = (self.point_at(s - 0.5), self.point_at(s + 0.5));
+            let n = (b[0] - a[0]).hypot(b[1] - a[1]).max(1e-9);
+            let left = [-(b[1] - a[1]) / n, (b[0] - a[0]) / n];
+            let p = self.point_at(s);
+            let o = offset(s);
+            points.push([p[0] + left[0] * o, p[1] + left[1] * o]);
+            s += step_m.max(0.05);
+        }
+        points.extend(
+            self.points
+                .iter()
+                .zip(&self.s)
+                .filter(|&(_, &s)| s > end)
+                .map(|(p, _)| *p),
+        );
+        Self::new(points, self.closed)
+    }
+
     /// The point at arc length `s_m` (wrapped on a loop, clamped otherwise).
     pub fn point_at(&self, s_m: f64) -> [f64; 2] {
         let len = self.length_m();
@@ -136,6 +174,22 @@ mod tests {
         // Beyond the end, the lateral distance is the distance to the end point.
         let beyond = path.project([23.0, 4.0]).unwrap();
         assert!((beyond.lateral_m - 5.0).abs() < 1e-12 && (beyond.s_m - 20.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn an_offset_stretch_moves_sideways_and_keeps_the_rest() {
+        let path = LanePath::new(vec![[0.0, 0.0], [100.0, 0.0]], false);
+        let moved = path.with_offset(20.0, 60.0, 1.0, |s| {
+            if s > 30.0 && s < 50.0 { 3.0 } else { 0.0 }
+        });
+        let p = moved.project([40.0, 3.0]).unwrap();
+        assert!(p.lateral_m.abs() < 1e-9, "{p:?}");
+        assert_eq!(moved.point_at(0.0), [0.0, 0.0]);
+        assert_eq!(moved.points().last(), Some(&[100.0, 0.0]));
+        // A left offset on a path heading north moves it west.
+        let north = LanePath::new(vec![[0.0, 0.0], [0.0, 100.0]], false);
+        let moved = north.with_offset(10.0, 90.0, 1.0, |_| 2.0);
+        assert!((moved.point_at(50.0)[0] + 2.0).abs() < 0.1);
     }
 
     #[test]

@@ -76,6 +76,12 @@ const MAX_SCENARIOS: usize = 32;
 /// The narrowest sidewalk a scenario's car can stand on without reaching into the lane (m).
 const KERB_STAND_SIDEWALK_M: f64 = 2.0;
 
+/// A static obstacle needs the route on one road lane from this far before it (m): room to
+/// change lanes in front of it.
+pub const PASS_BEFORE_M: f64 = 40.0;
+/// ... and to this far past it (m): room to come back.
+pub const PASS_AFTER_M: f64 = 25.0;
+
 /// Why a scenario that parks a car at the kerb is refused where it cannot stand clear.
 const NO_KERB_ROOM: &str = "the road there has no parking strip and a sidewalk under 2 m: the \
                             scenario's car would stand in the lane";
@@ -325,6 +331,34 @@ impl Route {
         })
     }
 
+    /// Whether a car standing in the route's lane at `s_m` can be passed: one road lane, with a
+    /// lane beside it in its direction, from [`PASS_BEFORE_M`] before it to [`PASS_AFTER_M`]
+    /// past it, and 60 m of route after it; else why not.
+    fn room_to_pass(&self, s_m: f64, town: &Town) -> Result<(), String> {
+        let from = s_m - PASS_BEFORE_M;
+        let to = s_m + PASS_AFTER_M;
+        let k = self.piece_index_at(s_m);
+        let lane = &town.network.lanes[self.plan.pieces[k].lane];
+        let one_piece = from >= self.plan.piece_s_m[k]
+            && self.plan.piece_s_m.get(k + 1).is_none_or(|&next| to < next);
+        if !one_piece || lane.kind != crate::town::LaneKind::Driving {
+            return Err(format!(
+                "at_m = {s_m} must be on one road lane from {PASS_BEFORE_M:.0} m before it to \
+                 {PASS_AFTER_M:.0} m past it (no junction or lane change of the route there)"
+            ));
+        }
+        if lane.left.is_none() && lane.right.is_none() {
+            return Err(format!(
+                "at_m = {s_m}: the route's lane there has no lane beside it in its direction to \
+                 pass in; a static obstacle needs a road with two or more lanes each way"
+            ));
+        }
+        if s_m + 60.0 > self.plan.length_m() {
+            return Err(format!("at_m = {s_m} needs 60 m of route after it"));
+        }
+        Ok(())
+    }
+
     /// Whether the route point at `s_m` lies on a road lane (not inside a junction).
     pub fn on_road_lane(&self, s_m: f64, town: &Town) -> bool {
         let k = self.piece_index_at(s_m);
@@ -386,6 +420,11 @@ impl Route {
                     }
                     if sc.kind == ScenarioKind::ParkingCutIn && !self.room_at_kerb(sc.at_m, town) {
                         return Err(bad(NO_KERB_ROOM.into()));
+                    }
+                }
+                ScenarioKind::StaticObstacle => {
+                    if let Err(why) = self.room_to_pass(sc.at_m, town) {
+                        return Err(bad(why));
                     }
                 }
                 ScenarioKind::CyclistCrossing
@@ -471,7 +510,8 @@ pub fn stages_at(kind: ScenarioKind, net: &Network, j: &RouteJunction) -> bool {
         ScenarioKind::DynamicObjectCrossing
         | ScenarioKind::SlowLeadVehicle
         | ScenarioKind::ParkingCutIn
-        | ScenarioKind::HardBrakingLead => false,
+        | ScenarioKind::HardBrakingLead
+        | ScenarioKind::StaticObstacle => false,
     }
 }
 

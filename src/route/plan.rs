@@ -345,15 +345,17 @@ fn leg_pieces(net: &Network, lanes: &[usize], sa: f64, sb: f64, pieces: &mut Vec
         };
         if exit_s > entry_s || k + 1 == lanes.len() {
             let from = entry_s.min(exit_s);
-            if pieces
-                .last()
-                .is_none_or(|p| !(p.lane == l && (p.to_s_m - from).abs() < 1e-9))
-            {
-                pieces.push(RoutePiece {
+            match pieces.last_mut() {
+                // A waypoint in the middle of a lane: the leg after it goes on along the same
+                // piece.
+                Some(p) if p.lane == l && (p.to_s_m - from).abs() < 1e-9 => {
+                    p.to_s_m = p.to_s_m.max(exit_s);
+                }
+                _ => pieces.push(RoutePiece {
                     lane: l,
                     from_s_m: from,
                     to_s_m: exit_s,
-                });
+                }),
             }
         }
         entry_s = if is_change {

@@ -61,9 +61,27 @@ pub enum ScenarioKind {
     /// A vehicle ahead in the ego's lane brakes as hard as it can, stands, and drives on
     /// (CARLA's `HardBreakRoute` / `FollowLeadingVehicle`).
     HardBrakingLead,
+    /// A broken-down car stands in the ego's lane on a road with another lane in the ego's
+    /// direction: the ego passes it in that lane when it is clear, or waits (CARLA's
+    /// `Accident`, `ConstructionObstacle`, `ParkedObstacle`).
+    StaticObstacle,
 }
 
 impl ScenarioKind {
+    /// Every kind, in the order of the enum.
+    pub const ALL: [Self; 10] = [
+        Self::DynamicObjectCrossing,
+        Self::CyclistCrossing,
+        Self::RedLight,
+        Self::StopCrossTraffic,
+        Self::SlowLeadVehicle,
+        Self::RedLightRunner,
+        Self::PedestrianAtTurn,
+        Self::ParkingCutIn,
+        Self::HardBrakingLead,
+        Self::StaticObstacle,
+    ];
+
     /// Whether the kind is staged at a junction after its `at_m` (the others at `at_m`).
     pub fn is_staged_at_junction(self) -> bool {
         matches!(
@@ -88,6 +106,7 @@ impl ScenarioKind {
             Self::PedestrianAtTurn => "pedestrian_at_turn",
             Self::ParkingCutIn => "parking_cut_in",
             Self::HardBrakingLead => "hard_braking_lead",
+            Self::StaticObstacle => "static_obstacle",
         }
     }
 }

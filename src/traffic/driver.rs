@@ -247,6 +247,8 @@ pub trait TrafficView {
     /// Whether a driver that stopped at its all-way stop line at `arrived_s`, about to take
     /// `connector`, must leave the ego its turn at `t_s` (`EgoConduct::has_turn_before`).
     fn ego_has_turn(&self, connector: usize, arrived_s: f64, t_s: f64) -> bool;
+    /// Whether actor `who` is parked (stands for good: a car left in a lane is passed).
+    fn parked(&self, who: usize) -> bool;
 }
 
 /// The gap (distance, speed) to the nearest obstacle on the path ahead, if any.
@@ -257,9 +259,20 @@ pub fn nearest_on_path<'a>(
     me: usize,
     my_heading: f64,
 ) -> Option<(f64, f64)> {
+    nearest_obstacle_on_path(driver, path, obstacles, me, my_heading).map(|(g, v, _)| (g, v))
+}
+
+/// The gap (distance, speed) to the nearest obstacle on the path ahead and who it is, if any.
+pub fn nearest_obstacle_on_path<'a>(
+    driver: &Driver,
+    path: &[(f64, [f64; 2])],
+    obstacles: impl IntoIterator<Item = &'a Obstacle>,
+    me: usize,
+    my_heading: f64,
+) -> Option<(f64, f64, usize)> {
     let reach = path.last().map_or(0.0, |p| p.0) + 5.0;
     let &(_, first) = path.first()?;
-    let mut best: Option<(f64, f64)> = None;
+    let mut best: Option<(f64, f64, usize)> = None;
     for o in obstacles {
         if o.who == me {
             continue;
@@ -274,7 +287,7 @@ pub fn nearest_on_path<'a>(
                 let gap = d - driver.length_m / 2.0 - o.radius_m;
                 let along = o.speed_mps * (o.heading_rad - my_heading).cos();
                 if best.is_none_or(|b| gap < b.0) {
-                    best = Some((gap, along.max(0.0)));
+                    best = Some((gap, along.max(0.0), o.who));
                 }
                 break;
             }
@@ -294,6 +307,11 @@ pub fn decide(
     rng: &mut ChaCha8Rng,
 ) {
     driver.extend_route(net, 90.0, rng);
+    let hold_short = super::lane_change::pass_parked(driver, me, net, view, obstacles);
+    if hold_short.is_none() {
+        // A lane change starts the driver on a new lane: its route runs on from there.
+        driver.extend_route(net, 90.0, rng);
+    }
     let (_, heading) = driver.pose(net);
     let lane = &net.lanes[driver.lane()];
     let v0 = driver
@@ -320,6 +338,9 @@ pub fn decide(
             gap = Some((g, 0.0));
         }
     };
+    if let Some(h) = hold_short {
+        consider(h);
+    }
     let v = driver.speed_mps;
     // Yield to pedestrians on crosswalks ahead: wait before the crosswalk.
     let mut offset = -driver.s_m;

@@ -33,6 +33,9 @@ impl TrafficView for View {
     fn ego_violating(&self) -> bool {
         self.violating
     }
+    fn parked(&self, _: usize) -> bool {
+        false
+    }
 }
 
 /// A car at 10 m/s on a long driving lane, and the lane.

@@ -7,6 +7,7 @@
 mod contact;
 pub mod driver;
 mod ego_conduct;
+pub mod lane_change;
 pub mod lights;
 pub mod orders;
 mod population;

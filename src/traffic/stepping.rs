@@ -185,6 +185,9 @@ impl Traffic {
                 ));
             }
         }
+        let parked = (0..self.actors.len())
+            .filter(|&i| matches!(self.actors[i].motion, Motion::Parked { .. }))
+            .collect();
         self.ego_conduct.update(net, ego, &self.light_states, t);
         let mut view = DriveState {
             net,
@@ -195,6 +198,7 @@ impl Traffic {
             ego,
             busy_crosswalks,
             lane_occupants,
+            parked,
         };
         for i in 0..self.actors.len() {
             let Motion::Drive(d) = &mut self.actors[i].motion else {
@@ -277,6 +281,8 @@ struct DriveState<'a> {
     ego: &'a EgoState,
     busy_crosswalks: std::collections::BTreeSet<usize>,
     lane_occupants: BTreeMap<usize, Vec<(usize, f64, f64)>>,
+    /// Actors standing for good.
+    parked: std::collections::BTreeSet<usize>,
 }
 
 impl DriveState<'_> {
@@ -303,6 +309,10 @@ impl TrafficView for DriveState<'_> {
 
     fn crosswalk_busy(&self, crosswalk: usize) -> bool {
         self.busy_crosswalks.contains(&crosswalk)
+    }
+
+    fn parked(&self, who: usize) -> bool {
+        self.parked.contains(&who)
     }
 
     fn ego_has_turn(&self, connector: usize, arrived_s: f64, t_s: f64) -> bool {
@@ -504,6 +514,7 @@ mod tests {
             ego: &ego,
             busy_crosswalks: Default::default(),
             lane_occupants: [(approach, occupants)].into_iter().collect(),
+            parked: Default::default(),
         };
         // Driver 1 at 30 m, driver 2 queued behind it at 22 m.
         let queue = state(vec![(1, 30.0, 0.0), (2, 22.0, 0.0)]);

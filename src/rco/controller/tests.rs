@@ -167,6 +167,7 @@ fn nav() -> Navigation {
         path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
         progress_m: 10.0,
         speed_limit_mps: 13.9,
+        lanes_beside: vec![],
         junctions: vec![],
     }
 }

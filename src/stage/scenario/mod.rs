@@ -13,6 +13,7 @@
 //! | `pedestrian_at_turn` | `pedestrian_at_turn`: a pedestrian crosses the road the ego turns into |
 //! | `parking_cut_in` | `parking_cut_in`: a parked car pulls out into the ego's lane |
 //! | `hard_braking_lead` | `hard_braking_lead`: a car ahead brakes hard, stands, drives on |
+//! | `static_obstacle` | `static_obstacle`: a broken-down car stands in the ego's lane |
 //!
 //! A scenario is pending until its trigger fires; kinds with a second act (the hard-braking
 //! lead) stay running until it is done.
@@ -25,6 +26,7 @@ mod pedestrian_at_turn;
 mod red_light;
 mod red_light_runner;
 mod slow_lead_vehicle;
+mod static_obstacle;
 mod stop_cross_traffic;
 
 use serde::Serialize;
@@ -106,7 +108,8 @@ pub fn reserve_for(route: &Route) -> ActorPool {
             ScenarioKind::SlowLeadVehicle
             | ScenarioKind::RedLightRunner
             | ScenarioKind::ParkingCutIn
-            | ScenarioKind::HardBrakingLead => pool.vehicles += 1,
+            | ScenarioKind::HardBrakingLead
+            | ScenarioKind::StaticObstacle => pool.vehicles += 1,
             ScenarioKind::PedestrianAtTurn => pool.pedestrians += 1,
             ScenarioKind::RedLight => {}
         }
@@ -170,7 +173,8 @@ impl ScenarioRunner {
                 ScenarioKind::SlowLeadVehicle
                 | ScenarioKind::RedLightRunner
                 | ScenarioKind::ParkingCutIn
-                | ScenarioKind::HardBrakingLead => (1, 0, 0),
+                | ScenarioKind::HardBrakingLead
+                | ScenarioKind::StaticObstacle => (1, 0, 0),
                 ScenarioKind::PedestrianAtTurn => (0, 1, 0),
                 ScenarioKind::RedLight => (0, 0, 0),
             };
@@ -183,13 +187,14 @@ impl ScenarioRunner {
                 bicycles: take(&mut bicycles, nb),
             });
         }
-        // Set pieces that stand from the start: occluders, parked cars, slow leads.
+        // Set pieces that stand from the start: occluders, parked cars, slow leads, obstacles.
         for item in &mut runner.items {
             match item.kind {
                 ScenarioKind::DynamicObjectCrossing => {
                     object_crossing::setup(item, route, town, traffic);
                 }
                 ScenarioKind::ParkingCutIn => parking_cut_in::setup(item, route, town, traffic),
+                ScenarioKind::StaticObstacle => static_obstacle::setup(item, route, traffic),
                 ScenarioKind::SlowLeadVehicle => {
                     if let Some(fired) = slow_lead_vehicle::setup(item, route, town, traffic) {
                         item.phase = Phase::Triggered;
@@ -259,6 +264,7 @@ fn trigger(item: &Item, m: &Moment<'_>, traffic: &mut Traffic) -> Option<Fired> 
         ScenarioKind::PedestrianAtTurn => pedestrian_at_turn::trigger(item, m, traffic),
         ScenarioKind::ParkingCutIn => parking_cut_in::trigger(item, m, traffic),
         ScenarioKind::HardBrakingLead => hard_braking_lead::trigger(item, m, traffic),
+        ScenarioKind::StaticObstacle => static_obstacle::trigger(item, m),
     }
 }
 
