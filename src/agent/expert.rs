@@ -133,19 +133,9 @@ impl Expert {
         let ego = obs.ego;
         let v = ego.speed_mps.max(0.0);
         let Some(world) = obs.privileged else {
-            self.reason = "no privileged state: braking".into();
-            self.brake_reason = None;
             return Action::FULL_BRAKE;
         };
-        let mut target = nav
-            .speed_limit_mps
-            .min(50.0 / 3.6)
-            .min(nav.curve_speed_limit(40.0, 2.5, 2.5));
-        let mut why = ("cruise".to_owned(), None);
-        if let Some(cap) = advice.speed_cap_mps.filter(|&c| c < target) {
-            target = cap;
-            why = ("passing a standing vehicle".to_owned(), None);
-        }
+        let (mut target, mut why) = cruise(nav, advice);
         // Where the car must stand at the latest (m ahead of its front), over every hazard.
         let stop_within = std::cell::Cell::new(f64::INFINITY);
         let consider = |gap: f64, margin: f64, what: Why, target: &mut f64, why: &mut Why| {
@@ -159,7 +149,7 @@ impl Expert {
             }
         };
         // Actors on the route ahead.
-        for hazard in actor_hazards(&world.actors, nav) {
+        for hazard in actor_hazards(&world.actors, nav, advice.hold) {
             match hazard {
                 ActorHazard::Stop {
                     gap_m,
@@ -175,16 +165,6 @@ impl Expert {
                     }
                 }
             }
-        }
-        // A vehicle standing in the lane, to be passed: hold well short of it.
-        if let Some((at, gap)) = advice.hold
-            && let Some(a) = world
-                .actors
-                .iter()
-                .find(|a| (a.position_m[0] - at[0]).hypot(a.position_m[1] - at[1]) < 0.5)
-        {
-            let what = actor_reason(a, gap);
-            consider(gap, passing::HOLD_M, what, &mut target, &mut why);
         }
         // Junctions ahead.
         if let Some(j) = nav.junctions.iter().find(|j| {
@@ -312,12 +292,38 @@ enum ActorHazard {
     },
 }
 
-/// The road users on or crossing into the route ahead, and what each asks of the expert.
+/// The speed the expert cruises at (the limit, at most 50 km/h, slower into curves, at most the
+/// passing speed while beside a standing vehicle), and why.
+fn cruise(nav: &super::Navigation, advice: &Advice) -> (f64, Why) {
+    let limit = nav
+        .speed_limit_mps
+        .min(50.0 / 3.6)
+        .min(nav.curve_speed_limit(40.0, 2.5, 2.5));
+    match advice.speed_cap_mps.filter(|&c| c < limit) {
+        Some(cap) => (cap, ("passing a standing vehicle".to_owned(), None)),
+        None => (limit, ("cruise".to_owned(), None)),
+    }
+}
+
+/// The road users on or crossing into the route ahead, and what each asks of the expert; `hold`
+/// is a vehicle standing in the lane that passing holds well short of (where it is, its gap).
 fn actor_hazards(
     actors: &[crate::traffic::ActorState],
     nav: &super::Navigation,
+    hold: Option<([f64; 2], f64)>,
 ) -> Vec<ActorHazard> {
     let mut out = Vec::new();
+    if let Some((at, gap)) = hold
+        && let Some(a) = actors
+            .iter()
+            .find(|a| (a.position_m[0] - at[0]).hypot(a.position_m[1] - at[1]) < 0.5)
+    {
+        out.push(ActorHazard::Stop {
+            gap_m: gap,
+            margin_m: passing::HOLD_M,
+            why: actor_reason(a, gap),
+        });
+    }
     for a in actors {
         let (margin, corridor) = match a.class {
             ObjectClass::Pedestrian => (4.0, 2.3),
@@ -566,7 +572,7 @@ mod tests {
         let mut nav = nav();
         nav.path = LanePath::new(vec![[20.0, 0.0], [200.0, 0.0]], false);
         let runner = crossing_car(16.0, 12.0);
-        let hazards = actor_hazards(std::slice::from_ref(&runner), &nav);
+        let hazards = actor_hazards(std::slice::from_ref(&runner), &nav, None);
         assert!(
             hazards
                 .iter()

@@ -97,12 +97,13 @@ fn a_queue_a_car_at_a_junction_a_moving_car_or_a_road_without_a_lane_beside_is_n
         assert!(a.hold.is_none() && a.navigation.is_none(), "a queue's tail");
     }
     let mut at_junction = nav(80.0);
+    // The car stands at the junction's line: its rear 12 m before the junction.
     at_junction.junctions.push(JunctionAhead {
-        s_m: 120.0,
-        stop_line_s_m: 116.0,
+        s_m: 110.0,
+        stop_line_s_m: 106.0,
         turn: Turn::Straight,
         control: None,
-        centre: [130.0, 0.0],
+        centre: [120.0, 0.0],
         radius_m: 10.0,
         roundabout: false,
     });

@@ -102,6 +102,9 @@ pub struct Driver {
     pub ego_cut_in_since_s: Option<f64>,
     /// What a scenario asks of it beyond the rules (none for background drivers).
     pub orders: ScenarioOrders,
+    /// Where to stop short of a parked car it waits to pass (m ahead), set before each decision
+    /// (`lane_change::pass_parked`).
+    pub hold_short_m: Option<f64>,
 }
 
 /// Something on or near a driver's path.
@@ -307,11 +310,6 @@ pub fn decide(
     rng: &mut ChaCha8Rng,
 ) {
     driver.extend_route(net, 90.0, rng);
-    let hold_short = super::lane_change::pass_parked(driver, me, net, view, obstacles);
-    if hold_short.is_none() {
-        // A lane change starts the driver on a new lane: its route runs on from there.
-        driver.extend_route(net, 90.0, rng);
-    }
     let (_, heading) = driver.pose(net);
     let lane = &net.lanes[driver.lane()];
     let v0 = driver
@@ -338,7 +336,7 @@ pub fn decide(
             gap = Some((g, 0.0));
         }
     };
-    if let Some(h) = hold_short {
+    if let Some(h) = driver.hold_short_m {
         consider(h);
     }
     let v = driver.speed_mps;

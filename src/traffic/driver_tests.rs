@@ -66,6 +66,7 @@ fn car(net: &Network) -> (Driver, usize) {
         accel_mps2: 0.0,
         ego_cut_in_since_s: None,
         orders: ScenarioOrders::default(),
+        hold_short_m: None,
     };
     (driver, lane)
 }

@@ -194,6 +194,7 @@ mod tests {
             accel_mps2: 0.0,
             ego_cut_in_since_s: None,
             orders: ScenarioOrders::default(),
+            hold_short_m: None,
         }
     }
 

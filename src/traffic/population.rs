@@ -222,6 +222,7 @@ impl Traffic {
                         accel_mps2: 0.0,
                         ego_cut_in_since_s: None,
                         orders: ScenarioOrders::default(),
+                        hold_short_m: None,
                     })
                 }
                 ObjectClass::Pedestrian => {
@@ -292,6 +293,7 @@ impl Traffic {
             accel_mps2: 0.0,
             ego_cut_in_since_s: None,
             orders: ScenarioOrders::default(),
+            hold_short_m: None,
         }
     }
 }

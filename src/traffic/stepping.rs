@@ -205,6 +205,7 @@ impl Traffic {
                 continue;
             };
             let before = d.reservation;
+            d.hold_short_m = super::lane_change::pass_parked(d, i, net, &view, &obstacles);
             driver::decide(d, i, net, &view, &obstacles, t, &mut self.rng);
             if d.reservation != before
                 && let Some(r) = d.reservation
