@@ -6,37 +6,8 @@ use rand::SeedableRng;
 
 use super::*;
 use crate::town::Town;
-use crate::traffic::orders::ScenarioOrders;
 
-struct View {
-    violating: bool,
-    red: bool,
-}
-
-impl TrafficView for View {
-    fn light(&self, _: usize, _: usize) -> LightState {
-        if self.red {
-            LightState::Red
-        } else {
-            LightState::Green
-        }
-    }
-    fn junction_free(&self, _: usize, _: usize) -> bool {
-        true
-    }
-    fn crosswalk_busy(&self, _: usize) -> bool {
-        false
-    }
-    fn ego_has_turn(&self, _: usize, _: f64, _: f64) -> bool {
-        false
-    }
-    fn ego_violating(&self) -> bool {
-        self.violating
-    }
-    fn parked(&self, _: usize) -> bool {
-        false
-    }
-}
+use crate::traffic::test_rig::FixedView as View;
 
 /// A car at 10 m/s on a long driving lane, and the lane.
 fn car(net: &Network) -> (Driver, usize) {
@@ -46,28 +17,7 @@ fn car(net: &Network) -> (Driver, usize) {
         .find(|l| l.kind == LaneKind::Driving && l.path.length_m() > 60.0)
         .expect("a long lane")
         .id;
-    let driver = Driver {
-        route: vec![lane],
-        s_m: 5.0,
-        speed_mps: 10.0,
-        length_m: 4.5,
-        width_m: 1.8,
-        bicycle: false,
-        idm: Idm {
-            time_gap_s: 1.4,
-            accel_mps2: 1.6,
-            decel_mps2: 2.5,
-            min_gap_m: 2.5,
-            speed_factor: 1.0,
-        },
-        stop: StopProgress::Approaching,
-        reservation: None,
-        speed_cap_mps: None,
-        accel_mps2: 0.0,
-        ego_cut_in_since_s: None,
-        orders: ScenarioOrders::default(),
-        hold_short_m: None,
-    };
+    let driver = crate::traffic::test_rig::test_car(lane, 5.0, 10.0);
     (driver, lane)
 }
 
@@ -104,6 +54,7 @@ fn an_ego_that_obeyed_is_braked_for_at_once() {
         &View {
             violating: false,
             red: false,
+            parked: None,
         },
         &ego,
         0.0,
@@ -120,6 +71,7 @@ fn an_ego_that_ran_the_light_is_braked_for_after_the_reaction_time_and_no_harder
     let view = View {
         violating: true,
         red: false,
+        parked: None,
     };
     let first = accel_at(&mut d, net, &view, &ego, 10.0);
     assert!(first > -0.5, "not yet seen: {first}");
@@ -143,6 +95,7 @@ fn an_ego_ahead_in_the_same_direction_is_followed_at_once_even_after_a_red() {
         &View {
             violating: true,
             red: false,
+            parked: None,
         },
         &ego,
         0.0,
@@ -176,6 +129,7 @@ fn a_driver_ordered_to_run_the_red_keeps_going_and_sees_the_ego_late() {
     let red = View {
         violating: false,
         red: true,
+        parked: None,
     };
     let (mut lawful, _) = car_at_a_signal(net);
     let a = accel_at(&mut lawful, net, &red, &[], 0.0);
@@ -203,6 +157,7 @@ fn an_emergency_stop_brakes_fully_stands_its_hold_and_then_drives_on() {
     let view = View {
         violating: false,
         red: false,
+        parked: None,
     };
     let dt = 0.05;
     let mut t = 0.0;

@@ -121,32 +121,14 @@ pub fn room_in_lane(
 mod tests {
     use super::*;
     use crate::town::Town;
-    use crate::town::network::LightState;
-    use crate::traffic::driver::{Idm, StopProgress};
+    use crate::traffic::test_rig::{FixedView, test_car as driver};
 
-    struct View;
-
-    impl TrafficView for View {
-        fn light(&self, _: usize, _: usize) -> LightState {
-            LightState::Green
-        }
-        fn junction_free(&self, _: usize, _: usize) -> bool {
-            true
-        }
-        fn crosswalk_busy(&self, _: usize) -> bool {
-            false
-        }
-        fn ego_has_turn(&self, _: usize, _: f64, _: f64) -> bool {
-            false
-        }
-        fn ego_violating(&self) -> bool {
-            false
-        }
-        /// Actor 1 is parked.
-        fn parked(&self, who: usize) -> bool {
-            who == 1
-        }
-    }
+    /// Actor 1 is parked.
+    const VIEW: FixedView = FixedView {
+        violating: false,
+        red: false,
+        parked: Some(1),
+    };
 
     /// A long driving lane of the arterial town with a lane to its left, and that lane.
     fn two_lanes(net: &Network) -> (usize, usize) {
@@ -170,31 +152,6 @@ mod tests {
             heading_rad: (b[1] - a[1]).atan2(b[0] - a[0]),
             radius_m: 0.95,
             who,
-        }
-    }
-
-    fn driver(lane: usize, s_m: f64, speed_mps: f64) -> Driver {
-        Driver {
-            route: vec![lane],
-            s_m,
-            speed_mps,
-            length_m: 4.5,
-            width_m: 1.8,
-            bicycle: false,
-            idm: Idm {
-                time_gap_s: 1.4,
-                accel_mps2: 1.6,
-                decel_mps2: 2.5,
-                min_gap_m: 2.5,
-                speed_factor: 1.0,
-            },
-            stop: StopProgress::Approaching,
-            reservation: None,
-            speed_cap_mps: None,
-            accel_mps2: 0.0,
-            ego_cut_in_since_s: None,
-            orders: ScenarioOrders::default(),
-            hold_short_m: None,
         }
     }
 
@@ -225,7 +182,7 @@ mod tests {
         let (mine, beside) = two_lanes(net);
         let parked = on(net, mine, 80.0, 0.0, 1);
         let mut d = driver(mine, 40.0, 8.0);
-        assert_eq!(pass_parked(&mut d, 7, net, &View, &[parked]), None);
+        assert_eq!(pass_parked(&mut d, 7, net, &VIEW, &[parked]), None);
         assert_eq!(d.lane(), beside, "it moved into the lane beside");
         let out = d.orders.pull_out.expect("blending across");
         assert!((out.offset_m.abs() - 3.0).abs() < 1.0, "{out:?}");
@@ -242,7 +199,7 @@ mod tests {
             &mut d,
             7,
             net,
-            &View,
+            &VIEW,
             &[parked, on(net, beside, 42.0, 8.0, 2)],
         );
         assert_eq!(d.lane(), mine);
@@ -254,7 +211,7 @@ mod tests {
         // A standing car that is not parked (a queue) is no reason to change lanes.
         let mut d = driver(mine, 40.0, 8.0);
         let queued = Obstacle { who: 3, ..parked };
-        assert_eq!(pass_parked(&mut d, 7, net, &View, &[queued]), None);
+        assert_eq!(pass_parked(&mut d, 7, net, &VIEW, &[queued]), None);
         assert_eq!(d.lane(), mine);
     }
 }

@@ -86,3 +86,64 @@ pub(super) fn send_car(traffic: &mut Traffic, lane: usize, s_m: f64, speed_mps: 
     traffic.actors[car].motion = Motion::Drive(d);
     car
 }
+
+/// A car of the usual size and IDM on `lane` at arc length `s_m`, at `speed_mps`, with no
+/// orders: what the drivers' unit tests decide for.
+pub(super) fn test_car(lane: usize, s_m: f64, speed_mps: f64) -> crate::traffic::driver::Driver {
+    use crate::traffic::driver::{Driver, Idm, StopProgress};
+    Driver {
+        route: vec![lane],
+        s_m,
+        speed_mps,
+        length_m: 4.5,
+        width_m: 1.8,
+        bicycle: false,
+        idm: Idm {
+            time_gap_s: 1.4,
+            accel_mps2: 1.6,
+            decel_mps2: 2.5,
+            min_gap_m: 2.5,
+            speed_factor: 1.0,
+        },
+        stop: StopProgress::Approaching,
+        reservation: None,
+        speed_cap_mps: None,
+        accel_mps2: 0.0,
+        ego_cut_in_since_s: None,
+        orders: crate::traffic::ScenarioOrders::default(),
+        hold_short_m: None,
+    }
+}
+
+/// A fixed view of the world for the drivers' unit tests: every light red or green, junctions
+/// free, no one on a crosswalk, the ego violating or not, and at most one actor parked.
+pub(super) struct FixedView {
+    pub violating: bool,
+    pub red: bool,
+    pub parked: Option<usize>,
+}
+
+impl crate::traffic::driver::TrafficView for FixedView {
+    fn light(&self, _: usize, _: usize) -> crate::town::network::LightState {
+        if self.red {
+            crate::town::network::LightState::Red
+        } else {
+            crate::town::network::LightState::Green
+        }
+    }
+    fn junction_free(&self, _: usize, _: usize) -> bool {
+        true
+    }
+    fn crosswalk_busy(&self, _: usize) -> bool {
+        false
+    }
+    fn ego_has_turn(&self, _: usize, _: f64, _: f64) -> bool {
+        false
+    }
+    fn ego_violating(&self) -> bool {
+        self.violating
+    }
+    fn parked(&self, who: usize) -> bool {
+        self.parked == Some(who)
+    }
+}
