@@ -521,6 +521,7 @@ mod tests {
             progress_m: 0.0,
             speed_limit_mps: 13.9,
             lanes_beside: vec![],
+            crosswalks_s_m: vec![],
             junctions: vec![super::super::JunctionAhead {
                 s_m: 50.0,
                 stop_line_s_m: 46.0,

@@ -144,6 +144,9 @@ pub struct Navigation {
     /// Lanes beside the route's lane in its direction, on the route from 10 m behind the car to
     /// 150 m ahead.
     pub lanes_beside: Vec<LaneBeside>,
+    /// Route distances of the crosswalks painted across the route's lanes (their near edges),
+    /// from 10 m behind the car to 150 m ahead: road markings, which the map gives.
+    pub crosswalks_s_m: Vec<f64>,
 }
 
 impl Navigation {
@@ -183,6 +186,7 @@ impl Navigation {
             speed_limit_mps,
             junctions,
             lanes_beside: lanes_beside(plan, net, progress_m - 10.0, progress_m + 150.0),
+            crosswalks_s_m: crosswalks(plan, net, progress_m - 10.0, progress_m + 150.0),
         }
     }
 
@@ -195,6 +199,23 @@ impl Navigation {
             .map(|b| b.offset_m)
             .max_by(f64::total_cmp)
     }
+}
+
+/// The route distances of the crosswalks over the route's lanes (near edges) between route
+/// distances `from_s_m` and `to_s_m`.
+fn crosswalks(plan: &RoutePlan, net: &Network, from_s_m: f64, to_s_m: f64) -> Vec<f64> {
+    plan.pieces
+        .iter()
+        .zip(&plan.piece_s_m)
+        .flat_map(|(piece, &start)| {
+            net.lanes[piece.lane]
+                .crosswalks
+                .iter()
+                .filter(|&&(_, s)| (piece.from_s_m..=piece.to_s_m).contains(&s))
+                .map(move |&(_, s)| start + s - piece.from_s_m)
+        })
+        .filter(|s| (from_s_m..=to_s_m).contains(s))
+        .collect()
 }
 
 /// The lanes beside the route's road lanes (same direction) between route distances `from_s_m`

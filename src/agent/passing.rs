@@ -6,7 +6,8 @@
 //!
 //! - which standing vehicle ahead is a candidate: the first road user in the route's lane ahead,
 //!   standing, not the tail of a queue (nothing standing within [`QUEUE_M`] past it) and not
-//!   within [`JUNCTION_M`] before a junction (a car waiting at a light or a sign is not passed);
+//!   within [`JUNCTION_M`] before a junction or a crosswalk (a car waiting at a light, a sign or
+//!   for people crossing is not passed: it may hide them);
 //! - that a candidate is passed once it has been seen standing for [`STOOD_S`], longer than any
 //!   scenario's designed hold (a hard-braking lead's 5 s). Until then the agent holds [`HOLD_M`]
 //!   short of it: room to pull out from a standstill;
@@ -28,9 +29,9 @@ pub const STOOD_S: f64 = 6.0;
 pub const HOLD_M: f64 = 10.0;
 /// A vehicle standing within this far past the candidate makes it a queue's tail (m).
 const QUEUE_M: f64 = 15.0;
-/// A candidate within this far before a junction is waiting at it (m): at its stop line, or
-/// turning in it (a queue's other cars stand behind another).
-const JUNCTION_M: f64 = 15.0;
+/// A candidate within this far before a junction or a crosswalk is waiting at it (m): at its
+/// stop line, turning in it, or for people crossing (a queue's other cars stand behind another).
+const JUNCTION_M: f64 = crate::route::WAITING_AT_M;
 /// How far ahead candidates are looked for (m).
 const LOOK_M: f64 = 60.0;
 /// A vehicle whose centre is within this of the route's centre line is in its lane (m).
@@ -230,6 +231,7 @@ fn driving(nav: &Navigation, ego: &EgoState, pass: &Pass) -> Advice {
             speed_limit_mps: nav.speed_limit_mps,
             junctions: nav.junctions.clone(),
             lanes_beside: vec![],
+            crosswalks_s_m: nav.crosswalks_s_m.clone(),
         }),
         hold: None,
         speed_cap_mps: beside.then_some(PASS_MPS),
@@ -248,7 +250,7 @@ fn on_route(nav: &Navigation, u: &RoadUser, from_s_m: f64, to_s_m: f64) -> Optio
 }
 
 /// The first road user in the route's lane ahead, if it stands, is not a queue's tail and is
-/// not waiting at a junction.
+/// not waiting at a junction or a crosswalk.
 fn candidate(nav: &Navigation, users: &[RoadUser]) -> Option<Candidate> {
     let ahead = nav.progress_m..nav.progress_m + LOOK_M;
     let in_lane: Vec<(f64, f64, &RoadUser)> = users
@@ -267,10 +269,13 @@ fn candidate(nav: &Navigation, users: &[RoadUser]) -> Option<Candidate> {
     let queue = in_lane.iter().any(|&(o, along, _)| {
         o > s + 0.5 && o < s + half + QUEUE_M && along.abs() < 2.0 * STANDING_MPS
     });
+    // A car that stands before a junction or a crosswalk waits at it (and hides who crosses).
     let at_junction = nav
         .junctions
         .iter()
-        .any(|j| j.s_m > s - 5.0 && j.s_m < s + JUNCTION_M);
+        .map(|j| j.s_m)
+        .chain(nav.crosswalks_s_m.iter().copied())
+        .any(|j| j > s - 5.0 && j < s + JUNCTION_M);
     (speed < STANDING_MPS && !queue && !at_junction).then_some(Candidate {
         at: first.at,
         rear_s_m: s - half,

@@ -12,6 +12,7 @@ fn nav(progress_m: f64) -> Navigation {
         progress_m,
         speed_limit_mps: 13.9,
         junctions: vec![],
+        crosswalks_s_m: vec![],
         lanes_beside: vec![LaneBeside {
             from_s_m: 0.0,
             to_s_m: 400.0,
@@ -89,7 +90,8 @@ fn no_pass_while_the_lane_beside_is_taken() {
 }
 
 #[test]
-fn a_queue_a_car_at_a_junction_a_moving_car_or_a_road_without_a_lane_beside_is_not_passed() {
+fn a_queue_a_car_at_a_junction_or_crosswalk_a_moving_car_or_a_road_without_a_lane_beside_is_not_passed()
+ {
     let mut p = Passing::default();
     let queue = [car([100.0, 0.0], 0.0), car([108.0, 0.0], 0.0)];
     for t in [0.0, 10.0] {
@@ -114,6 +116,13 @@ fn a_queue_a_car_at_a_junction_a_moving_car_or_a_road_without_a_lane_beside_is_n
             a.hold.is_none() && a.navigation.is_none(),
             "waiting at a junction"
         );
+    }
+    // Before a crosswalk (a mid-block one: no junction), where it may be waiting for people.
+    let mut at_crosswalk = nav(80.0);
+    at_crosswalk.crosswalks_s_m.push(108.0);
+    for t in [0.0, 10.0] {
+        let a = p.advise(&at_crosswalk, &ego_at(80.0), t, &one);
+        assert!(a.hold.is_none() && a.navigation.is_none(), "at a crosswalk");
     }
     let moving = [car([100.0, 0.0], 3.0)];
     assert!(

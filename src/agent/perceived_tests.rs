@@ -54,6 +54,7 @@ fn act(style: Style, detections: &[Detection]) -> (Action, String) {
         progress_m: 10.0,
         speed_limit_mps: 13.9,
         lanes_beside: vec![],
+        crosswalks_s_m: vec![],
         junctions: vec![],
     };
     let obs = Observation {
@@ -111,6 +112,7 @@ fn wait_at_stop_sign(
         progress_m: 10.0,
         speed_limit_mps: 13.9,
         lanes_beside: vec![],
+        crosswalks_s_m: vec![],
         junctions: vec![JunctionAhead {
             s_m: 13.0,
             stop_line_s_m: 10.0 + FRONT_BUMPER_M + 0.5,
@@ -195,6 +197,7 @@ fn the_cautious_agent_brakes_for_a_cyclist_that_will_cross_its_lane() {
         progress_m: 10.0,
         speed_limit_mps: 13.9,
         lanes_beside: vec![],
+        crosswalks_s_m: vec![],
         junctions: vec![],
     };
     // From the right, 7 m ahead, toward the lane at 5 m/s: 3.5 m right of it at 0.5 s.
@@ -226,6 +229,7 @@ fn wait_at_roundabout(
         progress_m: 10.0,
         speed_limit_mps: 11.1,
         lanes_beside: vec![],
+        crosswalks_s_m: vec![],
         junctions: vec![JunctionAhead {
             s_m: 10.0 + FRONT_BUMPER_M + 1.0,
             stop_line_s_m: 9.0 + FRONT_BUMPER_M,

@@ -81,6 +81,9 @@ const KERB_STAND_SIDEWALK_M: f64 = 2.0;
 pub const PASS_BEFORE_M: f64 = 40.0;
 /// ... and to this far past it (m): room to come back.
 pub const PASS_AFTER_M: f64 = 25.0;
+/// A car standing within this before a junction or a crosswalk is taken for one waiting at it
+/// (m): the agents do not pass it, so a static obstacle may not stand there.
+pub const WAITING_AT_M: f64 = 15.0;
 
 /// Why a scenario that parks a car at the kerb is refused where it cannot stand clear.
 const NO_KERB_ROOM: &str = "the road there has no parking strip and a sidewalk under 2 m: the \
@@ -345,6 +348,19 @@ impl Route {
             return Err(format!(
                 "at_m = {s_m} must be on one road lane from {PASS_BEFORE_M:.0} m before it to \
                  {PASS_AFTER_M:.0} m past it (no junction or lane change of the route there)"
+            ));
+        }
+        let lane_s = self.plan.pieces[k].from_s_m + (s_m - self.plan.piece_s_m[k]);
+        if let Some(&(_, cw)) = lane
+            .crosswalks
+            .iter()
+            .find(|&&(_, cw)| cw > lane_s - 5.0 && cw < lane_s + WAITING_AT_M)
+        {
+            return Err(format!(
+                "at_m = {s_m} is {:.0} m before a crosswalk: a car standing there is taken for \
+                 one waiting for people crossing, and not passed; move it {WAITING_AT_M:.0} m or \
+                 more before the crosswalk or 5 m past it",
+                cw - lane_s
             ));
         }
         if lane.left.is_none() && lane.right.is_none() {

@@ -168,6 +168,7 @@ fn nav() -> Navigation {
         progress_m: 10.0,
         speed_limit_mps: 13.9,
         lanes_beside: vec![],
+        crosswalks_s_m: vec![],
         junctions: vec![],
     }
 }
