@@ -4,8 +4,8 @@
 //! expressway's three lanes at high density. On seeds 0–2 the expert completes each route
 //! (RC ≥ 95, IS ≥ 0.9) and goes round the car in the lane beside it without touching it; NPC
 //! drivers that come up behind it change lanes round it too, and none ever overlaps it. A
-//! route that puts the car where it cannot be passed (a road with one lane each way, or the
-//! last metres before a junction) is refused with the reason.
+//! route that puts the car where it cannot be passed (a road with one lane each way, the last
+//! metres before a junction, or just before a crosswalk) is refused with the reason.
 
 use std::sync::{Arc, Mutex};
 
@@ -211,4 +211,23 @@ fn a_car_that_cannot_be_passed_is_refused_with_the_reason() {
         at += 10.0;
     }
     assert!(reasons.contains("no lane beside"), "{reasons:?}");
+    // Just before one of the arterial's mid-block crosswalks, where a standing car may be
+    // waiting for people crossing.
+    let path = fixture("arterial_obstacle");
+    let text = std::fs::read_to_string(&path).expect("fixture");
+    let (route, town) = Route::load(&path).expect("loads");
+    let mut before_crosswalk = 0;
+    let mut at = 50.0;
+    while at < route.plan.length_m() - 60.0 {
+        if let Err(e) = Route::from_text("crosswalk.toml", &with_obstacle(&text, at), &town)
+            && e.to_string().contains("before a crosswalk")
+        {
+            before_crosswalk += 1;
+        }
+        at += 5.0;
+    }
+    assert!(
+        before_crosswalk > 0,
+        "no place before a crosswalk was refused"
+    );
 }
