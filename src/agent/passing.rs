@@ -51,6 +51,9 @@ const IN_LANE_BESIDE_M: f64 = 1.9;
 pub const PASS_MPS: f64 = 6.0;
 /// The ramp across: 2.5 s of the car's speed, within these (m).
 const RAMP_IN_M: [f64; 2] = [12.0, 25.0];
+/// The tightest ramp across, from a standstill (m): a car standing closer than 0.6 of it to the
+/// standing one (4.2 m) does not pull out.
+const TIGHT_RAMP_M: f64 = 7.0;
 /// The ramp back (m).
 const RAMP_BACK_M: f64 = 15.0;
 /// How far past the standing vehicle's front the car's centre is before it comes back (m): its
@@ -161,7 +164,13 @@ impl Passing {
             hold: Some((c.at, gap)),
             ..Advice::default()
         };
-        let in_m = (ego.speed_mps.max(0.0) * 2.5).clamp(RAMP_IN_M[0], RAMP_IN_M[1]);
+        let v = ego.speed_mps.max(0.0);
+        let mut in_m = (v * 2.5).clamp(RAMP_IN_M[0], RAMP_IN_M[1]);
+        if v < 1.0 {
+            // Standing closer than the hold (it braked late for the car): a tighter ramp from a
+            // standstill, at walking pace.
+            in_m = in_m.min(gap / 0.65).max(TIGHT_RAMP_M);
+        }
         if t_s - since < STOOD_S || gap < 0.6 * in_m || !room(nav, users, offset, c.front_s_m) {
             return hold;
         }

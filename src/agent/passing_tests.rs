@@ -151,3 +151,26 @@ fn a_car_seen_standing_again_after_a_second_unseen_starts_its_clock_again() {
     let a = p.advise(&nav(80.0), &ego_at(80.0), STOOD_S + 0.5, &one);
     assert!(a.navigation.is_none() && a.hold.is_some());
 }
+
+#[test]
+fn a_car_standing_close_behind_it_pulls_out_on_a_tighter_ramp_and_not_closer_than_4_m() {
+    let one = [car([100.0, 0.0], 0.0)];
+    // The ego's front 5 m from the car's rear (it braked late for it).
+    let close = 100.0 - 2.25 - 5.0 - FRONT_BUMPER_M;
+    let mut p = Passing::default();
+    let mut last = Advice::default();
+    for k in 0..14 {
+        last = p.advise(&nav(close), &ego_at(close), 0.5 * f64::from(k), &one);
+    }
+    let moved = last.navigation.expect("it pulls out");
+    // Abreast of the car's rear it is most of the way across.
+    let at_rear = moved.path.point_at(100.0 - 2.25);
+    assert!(at_rear[1] > 3.0, "{at_rear:?}");
+    // 3 m from it, it waits (for ever: the leaderboard's blocked rule ends the route).
+    let closer = 100.0 - 2.25 - 3.0 - FRONT_BUMPER_M;
+    let mut p = Passing::default();
+    for k in 0..30 {
+        let a = p.advise(&nav(closer), &ego_at(closer), 0.5 * f64::from(k), &one);
+        assert!(a.navigation.is_none() && a.hold.is_some());
+    }
+}
