@@ -5,14 +5,14 @@
 //! this module decides, from that and the road geometry of [`Navigation::lanes_beside`]:
 //!
 //! - which standing vehicle ahead is a candidate: the first road user in the route's lane ahead,
-//!   standing, not the tail of a queue (nothing standing within [`QUEUE_M`] past it) and not
-//!   within [`JUNCTION_M`] before a junction or a crosswalk (a car waiting at a light, a sign or
+//!   standing, not the tail of a queue (nothing standing within 15 m past it) and not
+//!   within 15 m before a junction or a crosswalk (a car waiting at a light, a sign or
 //!   for people crossing is not passed: it may hide them);
 //! - that a candidate is passed once it has been seen standing for [`STOOD_S`], longer than any
 //!   scenario's designed hold (a hard-braking lead's 5 s). Until then the agent holds [`HOLD_M`]
 //!   short of it: room to pull out from a standstill;
-//! - that the lane beside has room: no vehicle in it from [`ROOM_BEHIND_M`] (and
-//!   [`ROOM_BEHIND_S`] of its speed) behind the car to [`ROOM_AHEAD_M`] past the standing one;
+//! - that the lane beside has room: no vehicle in it from 8 m (and 3 s of its speed)
+//!   behind the car to 25 m past the standing one;
 //! - the lateral profile: across over a smooth ramp, past it at [`PASS_MPS`] at most, and back.
 //!
 //! While a pass lasts the agent drives the navigation returned here: the route's centre line

@@ -81,7 +81,7 @@ pub fn pass_parked(
 
 /// Whether a driver at `speed_mps` can move into `lane` at arc length `s_m`: every road user in
 /// that lane (the ego too) is far enough ahead to be followed, or far enough behind to brake for
-/// the one moving in at [`FOLLOWER_DECEL_MPS2`] at most.
+/// the one moving in at 3 m/s² at most.
 pub fn room_in_lane(
     net: &Network,
     obstacles: &[Obstacle],
