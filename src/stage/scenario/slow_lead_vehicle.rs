@@ -6,8 +6,8 @@ use crate::route::Route;
 use crate::town::Town;
 use crate::traffic::{Motion, Traffic};
 
-/// Starts the lead vehicle on the route's lanes (lane changes left out: NPCs do not make
-/// them); what happened, if there was one to start.
+/// Starts the lead vehicle on the route's lanes (lane changes left out: NPCs make them only
+/// round a parked car); what happened, if there was one to start.
 pub(super) fn setup(
     item: &Item,
     route: &Route,
@@ -25,7 +25,7 @@ pub(super) fn setup(
 }
 
 /// The route's lanes from piece `k` on that a driver can follow without changing lanes (NPCs
-/// do not make lane changes): each one a successor of the last.
+/// change lanes only round a parked car): each one a successor of the last.
 pub(super) fn route_lanes(route: &Route, town: &Town, k: usize) -> Vec<usize> {
     let mut seq: Vec<usize> = Vec::new();
     for p in &route.plan.pieces[k..] {
