@@ -179,7 +179,8 @@ impl Passing {
             start_s_m: nav.progress_m,
             in_m,
             back_s_m: c.front_s_m + CLEAR_M,
-            path: nav.path.clone(),
+            // Drawn below from the profile the fields above make.
+            path: crate::control::LanePath::new(Vec::new(), false),
         };
         pass.path = nav
             .path
