@@ -53,7 +53,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             "rco run: interrupted (signal {}); the episode was scored and its files written",
             code - 128
         );
-        std::process::exit(code);
+        crate::interrupt::exit_after_interrupt(code);
     }
     Ok(())
 }

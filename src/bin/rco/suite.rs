@@ -343,7 +343,7 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
     println!("{}", serde_json::to_string_pretty(&printed)?);
     if let Some(code) = interrupts.exit_code() {
         eprintln!("rco suite run: interrupted; rerun the same command to go on");
-        std::process::exit(code);
+        crate::interrupt::exit_after_interrupt(code);
     }
     Ok(())
 }
