@@ -330,6 +330,15 @@ fn the_reported_hostile_towns_are_errors_naming_the_key() {
         ),
         ("[scenery]\ntree_spacing_m = 0.000001\n", "tree_spacing_m"),
         ("lane_width_m = -3.5\n", "lane_width_m"),
+        (
+            "[traffic]\nslow_vehicle_share = 1.5\n",
+            "traffic.slow_vehicle_share",
+        ),
+        (
+            "[traffic]\nslow_speed_factor = [0.7, 0.5]\n",
+            "traffic.slow_speed_factor",
+        ),
+        ("[traffic]\nslow_lorries = 1\n", "slow_lorries"),
     ];
     for (extra, key) in cases {
         // Top-level keys go before the first table.

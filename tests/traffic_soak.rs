@@ -1,7 +1,7 @@
 //! Protects the traffic: over a five-minute high-density soak in every town, NPC vehicles and
 //! bicycles (at least 7 per lane km) never collide with each other or with pedestrians (counted
-//! as footprint overlaps), everyone keeps moving, pedestrians cross and only at crosswalks, and the same
-//! seed gives the same traffic.
+//! as footprint overlaps), everyone keeps moving, pedestrians cross and only at crosswalks, the
+//! expressway's fast cars overtake its slow ones, and the same seed gives the same traffic.
 
 use rco::traffic::Density;
 use rco::traffic::soak::run;
@@ -25,6 +25,18 @@ fn five_minute_high_density_soak_has_no_collisions() {
             r.traffic_share,
             r.stuck_removed
         );
+        eprintln!(
+            "{town}: {} overtaking lane changes",
+            r.overtaking_lane_changes
+        );
+        if town == "expressway" {
+            // A third of its cars are slow: the others overtake them and move back right.
+            assert!(
+                r.overtaking_lane_changes >= 20,
+                "{town}: {} overtaking lane changes",
+                r.overtaking_lane_changes
+            );
+        }
         assert!(
             r.actors[0] as f64 >= 7.0 * lane_km,
             "{town}: {} vehicles on {lane_km:.1} km of lanes",

@@ -101,6 +101,9 @@ impl TownSpec {
             ));
         }
         timing("signal_defaults", &self.signal_defaults)?;
+        let t = &self.traffic;
+        within("traffic.slow_vehicle_share", t.slow_vehicle_share, 0.0, 1.0)?;
+        range("traffic.slow_speed_factor", t.slow_speed_factor, 0.2, 1.0)?;
         let mut nodes = 0usize;
         let mut roads = 0usize;
         for (i, g) in self.grids.iter().enumerate() {

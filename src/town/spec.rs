@@ -2,7 +2,8 @@
 //! ends), roads between them, straight or as polylines through `via` points (each `via` point
 //! a bend node of its own), with lanes, bike lanes, parking, sidewalks and mid-block
 //! crosswalks, junction control (signals with phase plans, stop signs, roundabouts), and the
-//! seeded generation of buildings, trees and parked cars. Unknown keys are errors.
+//! seeded generation of buildings, trees and parked cars, and the share of slow cars in the
+//! background traffic. Unknown keys are errors.
 
 use serde::Deserialize;
 
@@ -39,6 +40,28 @@ pub struct TownSpec {
     /// Generated scenery.
     #[serde(default)]
     pub scenery: ScenerySpec,
+    /// The background traffic's character.
+    #[serde(default)]
+    pub traffic: TrafficSpec,
+}
+
+/// The background traffic's character. Every field is optional.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrafficSpec {
+    /// The share of background cars that are slow (lorries, careful drivers), drawn per car.
+    pub slow_vehicle_share: f64,
+    /// The share of the speed limit a slow car aims for: min, max (other cars: 0.8–1.0).
+    pub slow_speed_factor: [f64; 2],
+}
+
+impl Default for TrafficSpec {
+    fn default() -> Self {
+        Self {
+            slow_vehicle_share: 0.0,
+            slow_speed_factor: [0.6, 0.7],
+        }
+    }
 }
 
 fn default_lane_width() -> f64 {

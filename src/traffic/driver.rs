@@ -105,6 +105,21 @@ pub struct Driver {
     /// Where to stop short of a parked car it waits to pass (m ahead), set before each decision
     /// (`lane_change::pass_parked`).
     pub hold_short_m: Option<f64>,
+    /// What the driver remembers between lane changes of its own choosing (overtaking).
+    pub lane_changes: LaneChangeMemory,
+}
+
+/// A driver's memory for overtaking (`lane_change::overtake_slow`): whom it has been stuck
+/// behind and since when, when it may next change lanes, and whether it moves back to the
+/// right once past.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LaneChangeMemory {
+    /// The slow road user ahead and since when the driver has followed it (s).
+    pub slow_lead: Option<(usize, f64)>,
+    /// No lane change of its own before this time (s): one settles before the next.
+    pub next_change_s: f64,
+    /// It overtook on the left and moves back right when there is room.
+    pub keep_right: bool,
 }
 
 /// Something on or near a driver's path.

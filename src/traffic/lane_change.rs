@@ -1,13 +1,23 @@
-//! NPC lane changes around a car that stands in the lane for good (a `static_obstacle`'s
-//! broken-down car, or any parked actor left in a lane): a driver on a road lane that finds such
-//! a car ahead moves to a lane beside it in its direction as soon as that lane has room,
-//! blending across over a distance that grows with its speed (the lateral blend of a car
-//! leaving a parking place, [`PullOut`]). Until it has room it holds [`HOLD_SHORT_M`] short of
-//! the car, so that it can still pull out from a standstill. Bicycles riding a driving lane pass
-//! it the same way; drivers under a scenario's orders do not change lanes.
+//! NPC lane changes of their own choosing, on road lanes with a lane beside them in the same
+//! direction:
+//!
+//! - **Passing a parked car** (a `static_obstacle`'s broken-down car, or any parked actor left
+//!   in a lane): a driver that finds one ahead moves to a lane beside it as soon as that lane
+//!   has room. Until it has room it holds [`HOLD_SHORT_M`] short of the car, so that it can
+//!   still pull out from a standstill. Bicycles riding a driving lane pass it the same way.
+//! - **Overtaking slow traffic**: a car that has followed a road user going well under its own
+//!   desired speed (at least 3 m/s and a fifth slower) for 3 s, away from the end of its road
+//!   lane, moves to a lane beside it (left first) that has room and is not slower, and once
+//!   past moves back to the right when that lane has room again. The ego is not overtaken.
+//!
+//! Either way the driver blends across over a distance that grows with its speed (the lateral
+//! blend of a car leaving a parking place, [`PullOut`]), and makes no other lane change of its
+//! own for 8 s. Drivers under a scenario's orders, and scripted slow leads, do not change
+//! lanes of their own accord.
 
 use super::driver::{Driver, EGO, Obstacle, StopProgress, TrafficView, nearest_obstacle_on_path};
 use super::orders::{PullOut, ScenarioOrders};
+use crate::control::path::Projection;
 use crate::town::network::{LaneKind, Network};
 
 /// How far ahead a driver looks for a parked car in its lane (m).
@@ -26,6 +36,22 @@ const MIN_ROOM_M: f64 = 6.0;
 /// How hard a driver coming up behind in the new lane may have to brake for the one moving in
 /// (m/s²).
 const FOLLOWER_DECEL_MPS2: f64 = 3.0;
+/// A road user ahead is slow when it goes at least this much under the driver's desired speed
+/// (m/s) ...
+const SLOWER_BY_MPS: f64 = 3.0;
+/// ... and under this share of it.
+const SLOWER_SHARE: f64 = 0.8;
+/// How close a slow road user must be to be overtaken (m).
+const OVERTAKE_WITHIN_M: f64 = 40.0;
+/// How long a driver follows a slow road user before it overtakes (s).
+const FOLLOWED_S: f64 = 3.0;
+/// Below this speed a road user ahead stands (a queue, a light): nothing to overtake (m/s).
+const MOVING_MPS: f64 = 1.0;
+/// How much road lane an overtaking driver needs past the slow one, beyond the blend (m):
+/// no overtaking into a junction.
+const OVERTAKE_ROAD_M: f64 = 60.0;
+/// No lane change of a driver's own choosing within this long of the last (s).
+const SETTLE_S: f64 = 8.0;
 
 /// Passes a parked car ahead in the driver's lane: moves the driver to a lane beside it when
 /// that lane has room. Returns the gap to hold at (m ahead) while it cannot, if there is such
@@ -65,18 +91,174 @@ pub fn pass_parked(
         if !room_in_lane(net, obstacles, target, foot.s_m, me, v) {
             continue;
         }
-        driver.route = vec![target];
-        driver.s_m = foot.s_m;
-        driver.reservation = None;
-        driver.stop = StopProgress::Approaching;
-        driver.orders.pull_out = Some(PullOut {
-            offset_m: -foot.lateral_m,
-            from_s_m: foot.s_m,
-            over_m: over,
-        });
+        move_into(driver, target, &foot, over);
         return None;
     }
     Some(gap - HOLD_SHORT_M)
+}
+
+/// Moves `driver` into `lane`, where its position projects to `foot`, blending across over
+/// `over_m`.
+fn move_into(driver: &mut Driver, lane: usize, foot: &Projection, over_m: f64) {
+    driver.route = vec![lane];
+    driver.s_m = foot.s_m;
+    driver.reservation = None;
+    driver.stop = StopProgress::Approaching;
+    driver.orders.pull_out = Some(PullOut {
+        offset_m: -foot.lateral_m,
+        from_s_m: foot.s_m,
+        over_m,
+    });
+}
+
+/// Overtakes slow traffic: moves a car that has followed a slow road user for a while into a
+/// lane beside it that has room and goes faster, or back to the right once past (see the
+/// module doc), at time `t_s`. Returns whether it changed lanes.
+pub fn overtake_slow(
+    driver: &mut Driver,
+    me: usize,
+    net: &Network,
+    view: &dyn TrafficView,
+    obstacles: &[Obstacle],
+    t_s: f64,
+) -> bool {
+    if driver.bicycle
+        || driver.speed_cap_mps.is_some()
+        || driver.orders != ScenarioOrders::default()
+        || net.lanes[driver.lane()].kind != LaneKind::Driving
+    {
+        driver.lane_changes.slow_lead = None;
+        return false;
+    }
+    let lane = &net.lanes[driver.lane()];
+    let v0 = lane.speed_limit_mps * driver.idm.speed_factor;
+    let (at, heading) = driver.pose(net);
+    let path = driver.path_ahead(net, LOOK_AHEAD_M, 2.0);
+    let ahead = nearest_obstacle_on_path(driver, &path, obstacles, me, heading);
+    let slow = ahead.filter(|&(gap, v, who)| {
+        gap < OVERTAKE_WITHIN_M && who != EGO && !view.parked(who) && is_slow(v, v0)
+    });
+    let since = match (slow, driver.lane_changes.slow_lead) {
+        (Some((_, _, who)), Some((was, since))) if who == was => since,
+        (Some((_, _, who)), _) => {
+            driver.lane_changes.slow_lead = Some((who, t_s));
+            t_s
+        }
+        (None, _) => {
+            driver.lane_changes.slow_lead = None;
+            t_s
+        }
+    };
+    if t_s < driver.lane_changes.next_change_s {
+        return false;
+    }
+    let v = driver.speed_mps;
+    let over = (v * BLEND_S).clamp(BLEND_M[0], BLEND_M[1]);
+    let road_left = lane.path.length_m() - driver.s_m;
+    let moved = if let Some((gap, v_slow, _)) = slow {
+        let ready = t_s - since >= FOLLOWED_S && road_left > gap + over + OVERTAKE_ROAD_M;
+        ready
+            && [lane.left, lane.right].into_iter().flatten().any(|target| {
+                let keep_right = Some(target) == lane.left;
+                try_lane(
+                    driver,
+                    me,
+                    net,
+                    obstacles,
+                    target,
+                    at,
+                    over,
+                    v_slow + SLOWER_BY_MPS,
+                )
+                .inspect(|_| driver.lane_changes.keep_right = keep_right)
+                .is_some()
+            })
+    } else if driver.lane_changes.keep_right
+        && let Some(right) = lane.right
+        && road_left > over + 20.0
+    {
+        // Back to the right once no slower road user would have to be overtaken there.
+        let ok = try_lane(
+            driver,
+            me,
+            net,
+            obstacles,
+            right,
+            at,
+            over,
+            v0 - SLOWER_BY_MPS,
+        );
+        if ok.is_some() {
+            driver.lane_changes.keep_right = false;
+        }
+        ok.is_some()
+    } else {
+        false
+    };
+    if moved {
+        driver.lane_changes.slow_lead = None;
+        driver.lane_changes.next_change_s = t_s + SETTLE_S;
+    }
+    moved
+}
+
+/// Whether a road user ahead moving at `v_mps` is slow for a driver that wants `v0_mps`.
+fn is_slow(v_mps: f64, v0_mps: f64) -> bool {
+    v_mps >= MOVING_MPS && v_mps < SLOWER_SHARE * v0_mps && v_mps < v0_mps - SLOWER_BY_MPS
+}
+
+/// Moves the driver at `at` into `target` when that lane is a driving lane with room, runs on
+/// long enough, and whoever leads in it within [`LOOK_AHEAD_M`] goes at least `min_lead_mps`;
+/// `Some(())` when it moved.
+#[allow(clippy::too_many_arguments)]
+fn try_lane(
+    driver: &mut Driver,
+    me: usize,
+    net: &Network,
+    obstacles: &[Obstacle],
+    target: usize,
+    at: [f64; 2],
+    over_m: f64,
+    min_lead_mps: f64,
+) -> Option<()> {
+    let new_lane = &net.lanes[target];
+    if new_lane.kind != LaneKind::Driving {
+        return None;
+    }
+    let foot = new_lane.path.project(at)?;
+    if new_lane.path.length_m() - foot.s_m < over_m + 20.0 {
+        return None;
+    }
+    if !room_in_lane(net, obstacles, target, foot.s_m, me, driver.speed_mps) {
+        return None;
+    }
+    if lead_in_lane(net, obstacles, target, foot.s_m, me).is_some_and(|v| v < min_lead_mps) {
+        return None;
+    }
+    move_into(driver, target, &foot, over_m);
+    Some(())
+}
+
+/// The speed along `lane` of the nearest road user ahead of arc length `s_m` in it, within
+/// [`LOOK_AHEAD_M`].
+fn lead_in_lane(
+    net: &Network,
+    obstacles: &[Obstacle],
+    lane: usize,
+    s_m: f64,
+    me: usize,
+) -> Option<f64> {
+    let path = &net.lanes[lane].path;
+    obstacles
+        .iter()
+        .filter(|o| o.who != me)
+        .filter_map(|o| {
+            let q = path.project_between(o.at, s_m, s_m + LOOK_AHEAD_M)?;
+            (q.lateral_m.abs() <= IN_LANE_M + o.radius_m)
+                .then(|| (q.s_m, o.speed_mps * (o.heading_rad - q.heading_rad).cos()))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, v)| v)
 }
 
 /// Whether a driver at `speed_mps` can move into `lane` at arc length `s_m`: every road user in
@@ -118,100 +300,5 @@ pub fn room_in_lane(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::town::Town;
-    use crate::traffic::test_rig::{FixedView, test_car as driver};
-
-    /// Actor 1 is parked.
-    const VIEW: FixedView = FixedView {
-        violating: false,
-        red: false,
-        parked: Some(1),
-    };
-
-    /// A long driving lane of the arterial town with a lane to its left, and that lane.
-    fn two_lanes(net: &Network) -> (usize, usize) {
-        net.lanes
-            .iter()
-            .find_map(|l| {
-                (l.kind == LaneKind::Driving && l.path.length_m() > 150.0)
-                    .then_some(l.left.map(|left| (l.id, left)))
-                    .flatten()
-            })
-            .expect("a long lane with one beside it")
-    }
-
-    /// A road user at arc length `s_m` of `lane`, heading along it.
-    fn on(net: &Network, lane: usize, s_m: f64, speed_mps: f64, who: usize) -> Obstacle {
-        let path = &net.lanes[lane].path;
-        let (a, b) = (path.point_at(s_m), path.point_at(s_m + 1.0));
-        Obstacle {
-            at: a,
-            speed_mps,
-            heading_rad: (b[1] - a[1]).atan2(b[0] - a[0]),
-            radius_m: 0.95,
-            who,
-        }
-    }
-
-    #[test]
-    fn the_new_lane_has_room_unless_someone_is_close_or_closing_fast() {
-        let town = Town::load("arterial").expect("built-in town");
-        let net = &town.network;
-        let (mine, beside) = two_lanes(net);
-        let ok = |obs: &[Obstacle]| room_in_lane(net, obs, beside, 60.0, 7, 5.0);
-        assert!(ok(&[]), "an empty lane");
-        // A car in the driver's own lane does not count.
-        assert!(ok(&[on(net, mine, 62.0, 0.0, 1)]));
-        // One standing just ahead in the new lane does; one 40 m ahead does not.
-        assert!(!ok(&[on(net, beside, 68.0, 0.0, 1)]));
-        assert!(ok(&[on(net, beside, 100.0, 0.0, 1)]));
-        // One coming up from 30 m behind at 20 m/s (15 m/s faster) does; at 5 m/s it does not.
-        assert!(!ok(&[on(net, beside, 30.0, 20.0, 1)]));
-        assert!(ok(&[on(net, beside, 30.0, 5.0, 1)]));
-        // The ego counts as anyone else; the driver itself does not.
-        assert!(!ok(&[on(net, beside, 61.0, 5.0, EGO)]));
-        assert!(ok(&[on(net, beside, 61.0, 5.0, 7)]));
-    }
-
-    #[test]
-    fn a_driver_passes_a_parked_car_when_the_lane_beside_has_room_and_holds_short_if_not() {
-        let town = Town::load("arterial").expect("built-in town");
-        let net = &town.network;
-        let (mine, beside) = two_lanes(net);
-        let parked = on(net, mine, 80.0, 0.0, 1);
-        let mut d = driver(mine, 40.0, 8.0);
-        assert_eq!(pass_parked(&mut d, 7, net, &VIEW, &[parked]), None);
-        assert_eq!(d.lane(), beside, "it moved into the lane beside");
-        let out = d.orders.pull_out.expect("blending across");
-        assert!((out.offset_m.abs() - 3.0).abs() < 1.0, "{out:?}");
-        // It starts where it was: the blend's offset puts it back in its old lane.
-        let (at, _) = d.pose(net);
-        let was = net.lanes[mine].path.point_at(40.0);
-        assert!(
-            (at[0] - was[0]).hypot(at[1] - was[1]) < 0.3,
-            "{at:?} vs {was:?}"
-        );
-        // With a car beside it in the new lane it holds short of the parked car.
-        let mut d = driver(mine, 40.0, 8.0);
-        let hold = pass_parked(
-            &mut d,
-            7,
-            net,
-            &VIEW,
-            &[parked, on(net, beside, 42.0, 8.0, 2)],
-        );
-        assert_eq!(d.lane(), mine);
-        // The gap to the parked car's circle, found where the path (sampled every 2 m) first
-        // comes within a car's half width and the circle's radius and 0.6 m of it.
-        let gap = 80.0 - 40.0 - 2.25 - 0.95;
-        let found = |h: f64| (gap - 4.5..=gap).contains(&(h + HOLD_SHORT_M));
-        assert!(hold.is_some_and(found), "{hold:?}");
-        // A standing car that is not parked (a queue) is no reason to change lanes.
-        let mut d = driver(mine, 40.0, 8.0);
-        let queued = Obstacle { who: 3, ..parked };
-        assert_eq!(pass_parked(&mut d, 7, net, &VIEW, &[queued]), None);
-        assert_eq!(d.lane(), mine);
-    }
-}
+#[path = "lane_change_tests.rs"]
+mod tests;

@@ -88,6 +88,9 @@ impl Density {
 }
 
 /// How an actor moves.
+// A driver is the largest variant by some 300 bytes; with a few hundred actors, kept inline
+// in one vector and read every step, that costs less than a box per driver.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Motion {
     /// Waiting underground, not in the world.
@@ -202,6 +205,8 @@ pub struct Traffic {
     stuck: stuck::StuckWatch,
     /// Scripted actors that left the world after waiting against the car.
     contact_removals: Vec<ContactRemoval>,
+    /// Lane changes made to overtake slow traffic or to move back right after it.
+    overtaking_lane_changes: usize,
 }
 
 impl std::fmt::Debug for Traffic {
@@ -245,6 +250,12 @@ impl Traffic {
     /// Current light states, per signal and approach.
     pub fn light_states(&self) -> &[Vec<LightState>] {
         &self.light_states
+    }
+
+    /// Lane changes the drivers made so far to overtake slow traffic, or to move back right
+    /// after it (`lane_change::overtake_slow`).
+    pub fn overtaking_lane_changes(&self) -> usize {
+        self.overtaking_lane_changes
     }
 
     /// Pose and speed of an actor after the last step, if active.

@@ -21,6 +21,45 @@ use crate::sim::Simulation;
 use crate::town::Town;
 use crate::town::compile::ActorPool;
 use crate::town::network::{LaneKind, LightState, v2};
+use crate::town::spec::TrafficSpec;
+
+/// A background road user's IDM: a bicycle's, or a car's aiming for 0.8–1.0 of the speed
+/// limit, or, for the town's share of slow cars (drawn from `slow_rng`), its slow range.
+fn background_idm(
+    bicycle: bool,
+    town: &TrafficSpec,
+    rng: &mut ChaCha8Rng,
+    slow_rng: &mut ChaCha8Rng,
+) -> Idm {
+    if bicycle {
+        return Idm {
+            time_gap_s: 1.2,
+            accel_mps2: 1.0,
+            decel_mps2: 2.0,
+            min_gap_m: 1.5,
+            speed_factor: 1.0,
+        };
+    }
+    let car = Idm {
+        time_gap_s: 1.4,
+        accel_mps2: 1.6,
+        decel_mps2: 2.5,
+        min_gap_m: 2.5,
+        speed_factor: rng.random_range(0.8..1.0),
+    };
+    if town.slow_vehicle_share > 0.0 && slow_rng.random_bool(town.slow_vehicle_share) {
+        let [lo, hi] = town.slow_speed_factor;
+        Idm {
+            speed_factor: slow_rng.random_range(lo..=hi),
+            ..car
+        }
+    } else {
+        car
+    }
+}
+
+/// Mixed into the seed of the stream the slow cars are drawn from.
+const SLOW_CARS_SALT: u64 = 0x51_0e_ca_75;
 
 impl Traffic {
     /// Spawns traffic at `density` with `seed` into the pool of `sim`'s model, away from
@@ -103,13 +142,17 @@ impl Traffic {
             ego_conduct: Default::default(),
             stuck: Default::default(),
             contact_removals: Vec::new(),
+            overtaking_lane_changes: 0,
         };
         let (nv, _np, _nb) = match density {
             Density::None => (0, 0, 0),
             _ => (pool.vehicles, pool.pedestrians, pool.bicycles),
         };
         if density != Density::None && nv + pool.pedestrians + pool.bicycles > 0 {
-            traffic.populate(&mut rng, keep_clear, reserved);
+            // The slow cars are drawn from a stream of their own, so a town without them
+            // draws the same traffic as before they existed.
+            let mut slow_rng = ChaCha8Rng::seed_from_u64(seed ^ SLOW_CARS_SALT);
+            traffic.populate(&mut rng, &mut slow_rng, keep_clear, reserved);
         }
         traffic.decide_every = (DECISION_DT_S / sim.timestep_s()).round().max(1.0) as u64;
         traffic.refresh_poses();
@@ -124,7 +167,14 @@ impl Traffic {
         all[all.len().saturating_sub(n)..].to_vec()
     }
 
-    fn populate(&mut self, rng: &mut ChaCha8Rng, keep_clear: [f64; 2], reserved: ActorPool) {
+    fn populate(
+        &mut self,
+        rng: &mut ChaCha8Rng,
+        slow_rng: &mut ChaCha8Rng,
+        keep_clear: [f64; 2],
+        reserved: ActorPool,
+    ) {
+        let slow = self.town.spec.traffic;
         let skip: std::collections::BTreeSet<usize> = self
             .reserved(ObjectClass::Vehicle, reserved.vehicles)
             .into_iter()
@@ -189,23 +239,7 @@ impl Traffic {
                     }
                     let Some((lane, s, p)) = found else { continue };
                     placed.push(p);
-                    let idm = if bicycle {
-                        Idm {
-                            time_gap_s: 1.2,
-                            accel_mps2: 1.0,
-                            decel_mps2: 2.0,
-                            min_gap_m: 1.5,
-                            speed_factor: 1.0,
-                        }
-                    } else {
-                        Idm {
-                            time_gap_s: 1.4,
-                            accel_mps2: 1.6,
-                            decel_mps2: 2.5,
-                            min_gap_m: 2.5,
-                            speed_factor: rng.random_range(0.8..1.0),
-                        }
-                    };
+                    let idm = background_idm(bicycle, &slow, rng, slow_rng);
                     let speed_cap = bicycle.then(|| rng.random_range(4.0..6.0));
                     let size = self.actors[i].size_m;
                     Motion::Drive(Driver {
@@ -223,6 +257,7 @@ impl Traffic {
                         ego_cut_in_since_s: None,
                         orders: ScenarioOrders::default(),
                         hold_short_m: None,
+                        lane_changes: Default::default(),
                     })
                 }
                 ObjectClass::Pedestrian => {
@@ -294,6 +329,7 @@ impl Traffic {
             ego_cut_in_since_s: None,
             orders: ScenarioOrders::default(),
             hold_short_m: None,
+            lane_changes: Default::default(),
         }
     }
 }

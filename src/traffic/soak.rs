@@ -40,6 +40,8 @@ pub struct SoakReport {
     pub moving_share: f64,
     /// Drivers taken out of the world because they stood 90 s (CARLA's Traffic Manager rule).
     pub stuck_removed: usize,
+    /// Lane changes made to overtake slow traffic or to move back right after it.
+    pub overtaking_lane_changes: usize,
     /// Wall time in traffic updates (s).
     pub traffic_wall_s: f64,
     /// Wall time in physics (s).
@@ -220,6 +222,7 @@ pub fn run(
         mean_vehicle_speed_mps: speed_sum / speed_n.max(1) as f64,
         moving_share: moving as f64 / vehicles.len().max(1) as f64,
         stuck_removed: traffic.stuck_removals().len(),
+        overtaking_lane_changes: traffic.overtaking_lane_changes(),
         traffic_wall_s: traffic_wall,
         physics_wall_s: physics_wall,
         traffic_share: traffic_wall / (traffic_wall + physics_wall).max(1e-9),

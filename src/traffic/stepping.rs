@@ -206,6 +206,11 @@ impl Traffic {
             };
             let before = d.reservation;
             d.hold_short_m = super::lane_change::pass_parked(d, i, net, &view, &obstacles);
+            if d.hold_short_m.is_none()
+                && super::lane_change::overtake_slow(d, i, net, &view, &obstacles, t)
+            {
+                self.overtaking_lane_changes += 1;
+            }
             driver::decide(d, i, net, &view, &obstacles, t, &mut self.rng);
             if d.reservation != before
                 && let Some(r) = d.reservation

@@ -112,6 +112,7 @@ pub(super) fn test_car(lane: usize, s_m: f64, speed_mps: f64) -> crate::traffic:
         ego_cut_in_since_s: None,
         orders: crate::traffic::ScenarioOrders::default(),
         hold_short_m: None,
+        lane_changes: Default::default(),
     }
 }
 
