@@ -132,7 +132,7 @@ pub fn overtake_slow(
     }
     let lane = &net.lanes[driver.lane()];
     let v0 = lane.speed_limit_mps * driver.idm.speed_factor;
-    let (at, heading) = driver.pose(net);
+    let (_, heading) = driver.pose(net);
     let path = driver.path_ahead(net, LOOK_AHEAD_M, 2.0);
     let ahead = nearest_obstacle_on_path(driver, &path, obstacles, me, heading);
     let slow = ahead.filter(|&(gap, v, who)| {
@@ -166,7 +166,6 @@ pub fn overtake_slow(
                     net,
                     obstacles,
                     target,
-                    at,
                     over,
                     v_slow + SLOWER_BY_MPS,
                 )
@@ -178,16 +177,7 @@ pub fn overtake_slow(
         && road_left > over + 20.0
     {
         // Back to the right once no slower road user would have to be overtaken there.
-        let ok = try_lane(
-            driver,
-            me,
-            net,
-            obstacles,
-            right,
-            at,
-            over,
-            v0 - SLOWER_BY_MPS,
-        );
+        let ok = try_lane(driver, me, net, obstacles, right, over, v0 - SLOWER_BY_MPS);
         if ok.is_some() {
             driver.lane_changes.keep_right = false;
         }
@@ -207,20 +197,19 @@ fn is_slow(v_mps: f64, v0_mps: f64) -> bool {
     v_mps >= MOVING_MPS && v_mps < SLOWER_SHARE * v0_mps && v_mps < v0_mps - SLOWER_BY_MPS
 }
 
-/// Moves the driver at `at` into `target` when that lane is a driving lane with room, runs on
-/// long enough, and whoever leads in it within [`LOOK_AHEAD_M`] goes at least `min_lead_mps`;
+/// Moves the driver into `target` when that lane is a driving lane with room, runs on long
+/// enough, and whoever leads in it within [`LOOK_AHEAD_M`] goes at least `min_lead_mps`;
 /// `Some(())` when it moved.
-#[allow(clippy::too_many_arguments)]
 fn try_lane(
     driver: &mut Driver,
     me: usize,
     net: &Network,
     obstacles: &[Obstacle],
     target: usize,
-    at: [f64; 2],
     over_m: f64,
     min_lead_mps: f64,
 ) -> Option<()> {
+    let (at, _) = driver.pose(net);
     let new_lane = &net.lanes[target];
     if new_lane.kind != LaneKind::Driving {
         return None;
