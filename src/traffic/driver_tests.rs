@@ -227,3 +227,69 @@ fn a_pull_out_starts_at_the_kerb_and_ends_smoothly_on_the_lane_centre() {
         "on the centre: {last}"
     );
 }
+
+/// A view with one light state for every approach and junctions free or not.
+struct SignalView {
+    light: std::cell::Cell<LightState>,
+    free: std::cell::Cell<bool>,
+}
+
+impl TrafficView for SignalView {
+    fn light(&self, _: usize, _: usize) -> LightState {
+        self.light.get()
+    }
+    fn junction_free(&self, _: usize, _: usize) -> bool {
+        self.free.get()
+    }
+    fn crosswalk_busy(&self, _: usize) -> bool {
+        false
+    }
+    fn ego_has_turn(&self, _: usize, _: f64, _: f64) -> bool {
+        false
+    }
+    fn ego_violating(&self) -> bool {
+        false
+    }
+    fn parked(&self, _: usize) -> bool {
+        false
+    }
+}
+
+#[test]
+fn a_driver_starved_at_its_line_through_the_green_goes_on_the_yellow_and_no_one_else_does() {
+    let town = Town::load("downtown").expect("town");
+    let net = &town.network;
+    let (mut d, lane) = car_at_a_signal(net);
+    let l = &net.lanes[lane];
+    let line = l.stop_line_s_m.unwrap_or(l.path.length_m());
+    d.s_m = line - d.length_m / 2.0 - 0.5;
+    d.speed_mps = 0.0;
+    let mut arrived_late = d.clone();
+    let view = SignalView {
+        light: std::cell::Cell::new(LightState::Green),
+        free: std::cell::Cell::new(false),
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut step = |d: &mut Driver, t: f64| {
+        decide(d, 0, net, &view, &[], t, &mut rng);
+        d.accel_mps2
+    };
+    // No gap through the green: it stands at the line.
+    for t in [0.0, 2.0, 4.0, 6.0] {
+        // (It may creep up to the standstill gap before the line, no more.)
+        assert!(step(&mut d, t) < 0.5, "waits at {t} s");
+        assert_eq!(d.reservation, None);
+    }
+    assert_eq!(d.waiting_on_green_since_s, Some(0.0));
+    // The yellow, and the junction clears: it goes, and keeps going into the red.
+    view.light.set(LightState::Yellow);
+    view.free.set(true);
+    assert!(step(&mut d, 7.0) > 1.0, "goes on the yellow");
+    assert_eq!(d.reservation, d.route.get(1).copied());
+    view.light.set(LightState::Red);
+    assert!(step(&mut d, 8.0) > 1.0, "does not stop again on the red");
+    // One that reached the line only on the yellow stops for it, junction free or not.
+    view.light.set(LightState::Yellow);
+    assert!(step(&mut arrived_late, 7.0) < 0.5);
+    assert_eq!(arrived_late.reservation, None);
+}

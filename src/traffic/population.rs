@@ -258,6 +258,7 @@ impl Traffic {
                         orders: ScenarioOrders::default(),
                         hold_short_m: None,
                         lane_changes: Default::default(),
+                        waiting_on_green_since_s: None,
                     })
                 }
                 ObjectClass::Pedestrian => {
@@ -330,6 +331,7 @@ impl Traffic {
             orders: ScenarioOrders::default(),
             hold_short_m: None,
             lane_changes: Default::default(),
+            waiting_on_green_since_s: None,
         }
     }
 }
