@@ -397,25 +397,11 @@ pub fn decide(
         let stop_line = to_end - (l.path.length_m() - l.stop_line_s_m.unwrap_or(l.path.length_m()));
         let stop_gap = stop_line - driver.length_m / 2.0;
         let mut blocked = false;
-        // A driver that stood at the line through the green, unable to find a gap (a left turn
-        // across busy oncoming lanes), goes on the yellow once the junction is free, as drivers
-        // do, and does not stop again if the red comes while it pulls away; everyone else stops
-        // for the yellow if they still can.
-        let starved = k == 0
-            && driver
-                .waiting_on_green_since_s
-                .is_some_and(|since| t_s - since >= STARVED_ON_GREEN_S);
-        let committed = starved && driver.reservation == driver.route.get(k + 1).copied();
         match l.end_control {
-            EndControl::Signal { signal, approach } => match view.light(signal, approach) {
-                LightState::Red => blocked = !committed,
-                LightState::Yellow => blocked = !starved && stop_gap > v * v / (2.0 * 3.5),
-                LightState::Green => {
-                    if k == 0 && stop_gap < 1.5 && v < 0.5 {
-                        driver.waiting_on_green_since_s.get_or_insert(t_s);
-                    }
-                }
-            },
+            EndControl::Signal { signal, approach } => {
+                let light = view.light(signal, approach);
+                blocked = stops_for_signal(driver, light, k, stop_gap, t_s);
+            }
             EndControl::Stop { .. } if k == 0 => match driver.stop {
                 StopProgress::Approaching => {
                     if stop_gap < 1.0 && v < 0.15 {
@@ -477,6 +463,35 @@ pub fn decide(
         .accel(v, v0, gap)
         .clamp(-max_brake, driver.idm.accel_mps2);
     emergency_stop(driver, max_brake, t_s);
+}
+
+/// Whether `driver` stops for `light` at the end of its route lane `k`, its front `stop_gap`
+/// short of the line. A driver that stood at the line through the green, unable to find a gap
+/// (a left turn across busy oncoming lanes), goes on the yellow once the junction is free, as
+/// drivers do, and does not stop again if the red comes while it pulls away; everyone else
+/// stops for the yellow if they still can.
+fn stops_for_signal(
+    driver: &mut Driver,
+    light: LightState,
+    k: usize,
+    stop_gap: f64,
+    t_s: f64,
+) -> bool {
+    let v = driver.speed_mps;
+    let starved = k == 0
+        && driver
+            .waiting_on_green_since_s
+            .is_some_and(|since| t_s - since >= STARVED_ON_GREEN_S);
+    match light {
+        LightState::Red => !(starved && driver.reservation == driver.route.get(k + 1).copied()),
+        LightState::Yellow => !starved && stop_gap > v * v / (2.0 * 3.5),
+        LightState::Green => {
+            if k == 0 && stop_gap < 1.5 && v < 0.5 {
+                driver.waiting_on_green_since_s.get_or_insert(t_s);
+            }
+            false
+        }
+    }
 }
 
 /// Carries out an ordered emergency stop: full braking to a standstill, standing for its hold,
