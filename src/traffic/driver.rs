@@ -22,10 +22,6 @@ pub const REACTION_S: f64 = 1.0;
 /// The hardest an NPC brakes (m/s²): a car's emergency stop on dry asphalt; a bicycle's.
 pub const MAX_BRAKE_MPS2: [f64; 2] = [7.0, 5.0];
 
-/// How long a driver must have stood at its line through a green, unable to enter, to go on
-/// the yellow (s).
-pub const STARVED_ON_GREEN_S: f64 = 5.0;
-
 /// The ego's actor index in obstacle lists.
 pub const EGO: usize = usize::MAX;
 
@@ -111,8 +107,6 @@ pub struct Driver {
     pub hold_short_m: Option<f64>,
     /// What the driver remembers between lane changes of its own choosing (overtaking).
     pub lane_changes: LaneChangeMemory,
-    /// Since when it has stood at its signal's line on green without a reservation (s).
-    pub waiting_on_green_since_s: Option<f64>,
 }
 
 /// A driver's memory for overtaking (`lane_change::overtake_slow`): whom it has been stuck
@@ -361,9 +355,6 @@ pub fn decide(
         consider(h);
     }
     let v = driver.speed_mps;
-    if v > 1.0 {
-        driver.waiting_on_green_since_s = None;
-    }
     // Yield to pedestrians on crosswalks ahead: wait before the crosswalk.
     let mut offset = -driver.s_m;
     for &l in &driver.route {
@@ -398,10 +389,11 @@ pub fn decide(
         let stop_gap = stop_line - driver.length_m / 2.0;
         let mut blocked = false;
         match l.end_control {
-            EndControl::Signal { signal, approach } => {
-                let light = view.light(signal, approach);
-                blocked = stops_for_signal(driver, light, k, stop_gap, t_s);
-            }
+            EndControl::Signal { signal, approach } => match view.light(signal, approach) {
+                LightState::Red => blocked = true,
+                LightState::Yellow => blocked = stop_gap > v * v / (2.0 * 3.5),
+                LightState::Green => {}
+            },
             EndControl::Stop { .. } if k == 0 => match driver.stop {
                 StopProgress::Approaching => {
                     if stop_gap < 1.0 && v < 0.15 {
@@ -463,35 +455,6 @@ pub fn decide(
         .accel(v, v0, gap)
         .clamp(-max_brake, driver.idm.accel_mps2);
     emergency_stop(driver, max_brake, t_s);
-}
-
-/// Whether `driver` stops for `light` at the end of its route lane `k`, its front `stop_gap`
-/// short of the line. A driver that stood at the line through the green, unable to find a gap
-/// (a left turn across busy oncoming lanes), goes on the yellow once the junction is free, as
-/// drivers do, and does not stop again if the red comes while it pulls away; everyone else
-/// stops for the yellow if they still can.
-fn stops_for_signal(
-    driver: &mut Driver,
-    light: LightState,
-    k: usize,
-    stop_gap: f64,
-    t_s: f64,
-) -> bool {
-    let v = driver.speed_mps;
-    let starved = k == 0
-        && driver
-            .waiting_on_green_since_s
-            .is_some_and(|since| t_s - since >= STARVED_ON_GREEN_S);
-    match light {
-        LightState::Red => !(starved && driver.reservation == driver.route.get(k + 1).copied()),
-        LightState::Yellow => !starved && stop_gap > v * v / (2.0 * 3.5),
-        LightState::Green => {
-            if k == 0 && stop_gap < 1.5 && v < 0.5 {
-                driver.waiting_on_green_since_s.get_or_insert(t_s);
-            }
-            false
-        }
-    }
 }
 
 /// Carries out an ordered emergency stop: full braking to a standstill, standing for its hold,

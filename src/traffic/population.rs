@@ -258,7 +258,6 @@ impl Traffic {
                         orders: ScenarioOrders::default(),
                         hold_short_m: None,
                         lane_changes: Default::default(),
-                        waiting_on_green_since_s: None,
                     })
                 }
                 ObjectClass::Pedestrian => {
@@ -331,7 +330,6 @@ impl Traffic {
             orders: ScenarioOrders::default(),
             hold_short_m: None,
             lane_changes: Default::default(),
-            waiting_on_green_since_s: None,
         }
     }
 }

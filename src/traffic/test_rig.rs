@@ -113,7 +113,6 @@ pub(super) fn test_car(lane: usize, s_m: f64, speed_mps: f64) -> crate::traffic:
         orders: crate::traffic::ScenarioOrders::default(),
         hold_short_m: None,
         lane_changes: Default::default(),
-        waiting_on_green_since_s: None,
     }
 }
 
