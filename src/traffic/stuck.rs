@@ -2,7 +2,19 @@
 //! agent lifecycle stage, `VehicleRemoval` constants): a background driver that has gone no
 //! faster than [`STOPPED_SPEED_MPS`] for [`STUCK_AFTER_S`], and is not waiting at a signal
 //! that is not green, is removed; at most one every [`BETWEEN_REMOVALS_S`], the one idle
-//! longest. Without it, two parties that each wait for the other (an NPC turning across the
+//! longest.
+//!
+//! Waiting at a light that is not green restarts the clock, as in CARLA, but only until the
+//! driver has stood through a whole green: once a green has begun and ended while it stood
+//! (it did not move on it), the light no longer explains its wait, neither that red nor the
+//! reds before (it would not have gone on them either), and its clock counts from when it
+//! came to a stand. So a queue's head that does not go on green is removed 90 s after it
+//! stopped, or at the end of the first green it stood through if that is later. Without
+//! that, a queue whose head cannot go on green (a left turn across three lanes of oncoming
+//! traffic that never leave a gap) is never removed: every red restarted the whole queue's
+//! clocks.
+//!
+//! Without the removal, two parties that each wait for the other (an NPC turning across the
 //! ego's lane that stops for the ego's body, the ego waiting for that NPC) stand until the
 //! route ends; with it the wait costs 90 s, inside the leaderboard's 180 s agent-blocked rule.
 //!
@@ -46,15 +58,79 @@ pub(super) struct DriverIdle {
     pub actor: usize,
     /// Speed (m/s).
     pub speed_mps: f64,
-    /// Whether its lane ends at a signal that is not green now.
-    pub at_non_green_signal: bool,
+    /// The light at the end of its lane, if that lane ends at a signal.
+    pub light: Option<LightState>,
+}
+
+/// How far a standing driver's wait at its light has gone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+enum GreenWait {
+    /// No light that is not green seen since it came to a stand.
+    #[default]
+    None,
+    /// Its light is, or was, not green while it stood: the wait is the light's.
+    AtRed,
+    /// A green began while it stood.
+    GreenBegan,
+    /// It stood through a whole green: the light no longer explains the wait.
+    StoodThrough,
+}
+
+/// One driver's idle clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct IdleClock {
+    /// Since when it has stood (s).
+    stood_since_s: f64,
+    /// The last time its light excused the wait (s), while it stood.
+    excused_s: f64,
+    green: GreenWait,
+}
+
+impl IdleClock {
+    fn new(t_s: f64) -> Self {
+        Self {
+            stood_since_s: t_s,
+            excused_s: t_s,
+            green: GreenWait::None,
+        }
+    }
+
+    /// Since when it counts as idle (s): from when it came to a stand once it has stood
+    /// through a whole green, else from the last moment its light excused the wait.
+    fn idle_since_s(&self) -> f64 {
+        match self.green {
+            GreenWait::StoodThrough => self.stood_since_s,
+            _ => self.excused_s,
+        }
+    }
+
+    /// Advances the clock by one observation of the driver.
+    fn observe(&mut self, t_s: f64, d: &DriverIdle) {
+        if d.speed_mps > STOPPED_SPEED_MPS {
+            *self = Self::new(t_s);
+            return;
+        }
+        let Some(light) = d.light else {
+            return;
+        };
+        let green = light == LightState::Green;
+        self.green = match (self.green, green) {
+            (GreenWait::None | GreenWait::AtRed, false) => {
+                self.excused_s = t_s;
+                GreenWait::AtRed
+            }
+            (GreenWait::AtRed, true) => GreenWait::GreenBegan,
+            (GreenWait::GreenBegan, false) => GreenWait::StoodThrough,
+            (wait, _) => wait,
+        };
+    }
 }
 
 /// Idle clocks of the drivers and the removals made.
 #[derive(Debug, Clone, Default)]
 pub(super) struct StuckWatch {
-    /// Per actor: since when it has stood (s), while it is a watched driver.
-    idle_since_s: Vec<Option<f64>>,
+    /// Per actor: its idle clock, while it is a watched driver.
+    clocks: Vec<Option<IdleClock>>,
     /// Per actor: scenario actors, stuck only after [`SCENARIO_STUCK_AFTER_S`].
     patient: Vec<bool>,
     last_removal_s: Option<f64>,
@@ -79,30 +155,29 @@ impl StuckWatch {
     /// if one is stuck and the last removal is far enough back. Actors not in `drivers` lose
     /// their clock.
     pub fn update(&mut self, t_s: f64, drivers: &[DriverIdle]) -> Option<usize> {
-        let mut seen = vec![false; self.idle_since_s.len()];
+        let mut seen = vec![false; self.clocks.len()];
         // The driver idle longest among those past their threshold.
         let mut oldest: Option<(usize, f64)> = None;
         for d in drivers {
-            if self.idle_since_s.len() <= d.actor {
-                self.idle_since_s.resize(d.actor + 1, None);
+            if self.clocks.len() <= d.actor {
+                self.clocks.resize(d.actor + 1, None);
                 seen.resize(d.actor + 1, false);
             }
             seen[d.actor] = true;
-            let since = self.idle_since_s[d.actor].get_or_insert(t_s);
-            if d.speed_mps > STOPPED_SPEED_MPS || d.at_non_green_signal {
-                *since = t_s;
-            }
+            let clock = self.clocks[d.actor].get_or_insert(IdleClock::new(t_s));
+            clock.observe(t_s, d);
+            let since = clock.idle_since_s();
             let patient = self.patient.get(d.actor).copied().unwrap_or(false);
             let after = if patient {
                 SCENARIO_STUCK_AFTER_S
             } else {
                 STUCK_AFTER_S
             };
-            if t_s - *since >= after && oldest.is_none_or(|(_, s)| *since < s) {
-                oldest = Some((d.actor, *since));
+            if t_s - since >= after && oldest.is_none_or(|(_, s)| since < s) {
+                oldest = Some((d.actor, since));
             }
         }
-        for (clock, seen) in self.idle_since_s.iter_mut().zip(seen) {
+        for (clock, seen) in self.clocks.iter_mut().zip(seen) {
             if !seen {
                 *clock = None;
             }
@@ -117,10 +192,10 @@ impl StuckWatch {
     /// Records that `actor` (named `name`) was removed at `t_s`.
     pub fn record(&mut self, actor: usize, name: &str, t_s: f64) {
         let since = self
-            .idle_since_s
+            .clocks
             .get_mut(actor)
             .and_then(Option::take)
-            .unwrap_or(t_s);
+            .map_or(t_s, |c| c.idle_since_s());
         self.last_removal_s = Some(t_s);
         self.removed.push(StuckRemoval {
             t_s,
@@ -143,13 +218,13 @@ impl Traffic {
                 Motion::Drive(d) => Some(DriverIdle {
                     actor: i,
                     speed_mps: d.speed_mps,
-                    at_non_green_signal: match net.lanes[d.lane()].end_control {
+                    light: match net.lanes[d.lane()].end_control {
                         EndControl::Signal { signal, approach } => self
                             .light_states
                             .get(signal)
                             .and_then(|a| a.get(approach))
-                            .is_some_and(|s| *s != LightState::Green),
-                        _ => false,
+                            .copied(),
+                        _ => None,
                     },
                 }),
                 _ => None,

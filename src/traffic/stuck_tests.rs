@@ -1,6 +1,7 @@
-//! The stuck-driver removal: the clocks (speed and a non-green signal restart them, the one
-//! idle longest goes first, ten seconds between removals, scenario actors kept), and in a
-//! real town a driver queued behind a parked ego for 90 s leaves the world.
+//! The stuck-driver removal: the clocks (speed and a non-green signal restart them, until the
+//! driver has stood through a whole green; the one idle longest goes first, ten seconds
+//! between removals, scenario actors kept), and in a real town a driver queued behind a
+//! parked ego for 90 s leaves the world.
 
 use super::*;
 use crate::traffic::{Density, test_rig};
@@ -10,7 +11,14 @@ fn idle(actor: usize, speed_mps: f64) -> DriverIdle {
     DriverIdle {
         actor,
         speed_mps,
-        at_non_green_signal: false,
+        light: None,
+    }
+}
+
+fn at_light(actor: usize, light: LightState) -> DriverIdle {
+    DriverIdle {
+        light: Some(light),
+        ..idle(actor, 0.0)
     }
 }
 
@@ -32,13 +40,56 @@ fn moving_or_waiting_at_a_red_light_restarts_the_clock() {
     w.update(0.0, &[idle(0, 0.0)]);
     w.update(50.0, &[idle(0, 0.9)]);
     assert_eq!(w.update(139.0, &[idle(0, 0.0)]), None);
-    let at_red = DriverIdle {
-        at_non_green_signal: true,
-        ..idle(0, 0.0)
-    };
-    w.update(139.5, &[at_red]);
+    w.update(139.5, &[at_light(0, LightState::Red)]);
     assert_eq!(w.update(229.0, &[idle(0, 0.0)]), None);
     assert_eq!(w.update(229.5, &[idle(0, 0.0)]), Some(0));
+}
+
+/// A driver at the head of a queue that does not go on green (a left turn that never gets a
+/// gap): the reds before its first green excuse it, but once it has stood through a whole
+/// green its clock counts from when it came to a stand.
+#[test]
+fn a_driver_that_stood_through_a_green_is_not_excused_by_the_reds() {
+    use LightState::{Green, Red, Yellow};
+    let mut w = StuckWatch::default();
+    // Arrives at a red at 10 s; the red lasts past 90 s of standing.
+    for t in [10.0, 50.0, 100.0, 109.0] {
+        assert_eq!(w.update(t, &[at_light(0, Red)]), None, "red at {t} s");
+    }
+    // The green (110-135 s) it stands through: still the light's wait while it lasts.
+    assert_eq!(w.update(110.0, &[at_light(0, Green)]), None);
+    assert_eq!(w.update(134.9, &[at_light(0, Green)]), None);
+    assert_eq!(
+        w.update(135.0, &[at_light(0, Yellow)]),
+        Some(0),
+        "the green is over: it has stood 125 s"
+    );
+    w.record(0, "vehicle_0", 135.0);
+    assert!((w.removed()[0].idle_s - 125.0).abs() < 1e-9);
+
+    // Stood through a green early: removed 90 s after it stopped, red or not.
+    let mut w = StuckWatch::default();
+    w.update(0.0, &[at_light(1, Red)]);
+    w.update(10.0, &[at_light(1, Green)]);
+    w.update(35.0, &[at_light(1, Red)]);
+    assert_eq!(w.update(89.9, &[at_light(1, Red)]), None);
+    assert_eq!(w.update(90.0, &[at_light(1, Red)]), Some(1));
+
+    // Moving starts afresh: the next red is the light's again.
+    let mut w = StuckWatch::default();
+    w.update(0.0, &[at_light(2, Red)]);
+    w.update(10.0, &[at_light(2, Green)]);
+    w.update(35.0, &[at_light(2, Red)]);
+    w.update(36.0, &[idle(2, 2.0)]);
+    for t in [40.0, 100.0, 150.0] {
+        assert_eq!(w.update(t, &[at_light(2, Red)]), None, "red at {t} s");
+    }
+    // A green it arrived in does not count as one it stood through.
+    let mut w = StuckWatch::default();
+    w.update(0.0, &[at_light(3, Green)]);
+    for t in [5.0, 60.0, 95.0] {
+        assert_eq!(w.update(t, &[at_light(3, Red)]), None, "red at {t} s");
+    }
 }
 
 #[test]
