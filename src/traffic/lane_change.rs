@@ -53,15 +53,35 @@ const OVERTAKE_ROAD_M: f64 = 60.0;
 /// No lane change of a driver's own choosing within this long of the last (s).
 const SETTLE_S: f64 = 8.0;
 
-/// Passes a parked car ahead in the driver's lane: moves the driver to a lane beside it when
-/// that lane has room. Returns the gap to hold at (m ahead) while it cannot, if there is such
-/// a car.
+/// The nearest road user on the driver's path ahead within [`LOOK_AHEAD_M`] (gap m, speed
+/// m/s, who), which both lane-change decisions read: computed once per decision for a driver
+/// that may make one (no orders, on a driving lane), `None` for the others.
+pub fn leader_ahead(
+    driver: &Driver,
+    me: usize,
+    net: &Network,
+    obstacles: &[Obstacle],
+) -> Option<(f64, f64, usize)> {
+    if driver.orders != ScenarioOrders::default()
+        || net.lanes[driver.lane()].kind != LaneKind::Driving
+    {
+        return None;
+    }
+    let (_, heading) = driver.pose(net);
+    let path = driver.path_ahead(net, LOOK_AHEAD_M, 2.0);
+    nearest_obstacle_on_path(driver, &path, obstacles, me, heading)
+}
+
+/// Passes a parked car ahead in the driver's lane (`ahead`, from [`leader_ahead`]): moves the
+/// driver to a lane beside it when that lane has room. Returns the gap to hold at (m ahead)
+/// while it cannot, if there is such a car.
 pub fn pass_parked(
     driver: &mut Driver,
     me: usize,
     net: &Network,
     view: &dyn TrafficView,
     obstacles: &[Obstacle],
+    ahead: Option<(f64, f64, usize)>,
 ) -> Option<f64> {
     if driver.orders != ScenarioOrders::default() {
         return None;
@@ -70,9 +90,8 @@ pub fn pass_parked(
     if lane.kind != LaneKind::Driving {
         return None;
     }
-    let (at, heading) = driver.pose(net);
-    let path = driver.path_ahead(net, LOOK_AHEAD_M, 2.0);
-    let (gap, _, who) = nearest_obstacle_on_path(driver, &path, obstacles, me, heading)?;
+    let (at, _) = driver.pose(net);
+    let (gap, _, who) = ahead?;
     if who == EGO || !view.parked(who) {
         return None;
     }
@@ -111,15 +130,17 @@ fn move_into(driver: &mut Driver, lane: usize, foot: &Projection, over_m: f64) {
     });
 }
 
-/// Overtakes slow traffic: moves a car that has followed a slow road user for a while into a
-/// lane beside it that has room and goes faster, or back to the right once past (see the
-/// module doc), at time `t_s`. Returns whether it changed lanes.
+/// Overtakes slow traffic: moves a car that has followed a slow road user (`ahead`, from
+/// [`leader_ahead`] before any other change this decision) for a while into a lane beside it
+/// that has room and goes faster, or back to the right once past (see the module doc), at
+/// time `t_s`. Returns whether it changed lanes.
 pub fn overtake_slow(
     driver: &mut Driver,
     me: usize,
     net: &Network,
     view: &dyn TrafficView,
     obstacles: &[Obstacle],
+    ahead: Option<(f64, f64, usize)>,
     t_s: f64,
 ) -> bool {
     if driver.bicycle
@@ -132,9 +153,6 @@ pub fn overtake_slow(
     }
     let lane = &net.lanes[driver.lane()];
     let v0 = lane.speed_limit_mps * driver.idm.speed_factor;
-    let (_, heading) = driver.pose(net);
-    let path = driver.path_ahead(net, LOOK_AHEAD_M, 2.0);
-    let ahead = nearest_obstacle_on_path(driver, &path, obstacles, me, heading);
     let slow = ahead.filter(|&(gap, v, who)| {
         gap < OVERTAKE_WITHIN_M && who != EGO && !view.parked(who) && is_slow(v, v0)
     });

@@ -12,6 +12,31 @@ const VIEW: FixedView = FixedView {
     parked: Some(1),
 };
 
+/// [`pass_parked`] with the look ahead the decision round gives it.
+fn pass_parked_now(
+    d: &mut Driver,
+    me: usize,
+    net: &Network,
+    view: &dyn TrafficView,
+    obstacles: &[Obstacle],
+) -> Option<f64> {
+    let ahead = leader_ahead(d, me, net, obstacles);
+    pass_parked(d, me, net, view, obstacles, ahead)
+}
+
+/// [`overtake_slow`] with the look ahead the decision round gives it.
+fn overtake_slow_now(
+    d: &mut Driver,
+    me: usize,
+    net: &Network,
+    view: &dyn TrafficView,
+    obstacles: &[Obstacle],
+    t_s: f64,
+) -> bool {
+    let ahead = leader_ahead(d, me, net, obstacles);
+    overtake_slow(d, me, net, view, obstacles, ahead, t_s)
+}
+
 /// A long driving lane of the arterial town with a lane to its left, and that lane.
 fn two_lanes(net: &Network) -> (usize, usize) {
     net.lanes
@@ -64,7 +89,7 @@ fn a_driver_passes_a_parked_car_when_the_lane_beside_has_room_and_holds_short_if
     let (mine, beside) = two_lanes(net);
     let parked = on(net, mine, 80.0, 0.0, 1);
     let mut d = driver(mine, 40.0, 8.0);
-    assert_eq!(pass_parked(&mut d, 7, net, &VIEW, &[parked]), None);
+    assert_eq!(pass_parked_now(&mut d, 7, net, &VIEW, &[parked]), None);
     assert_eq!(d.lane(), beside, "it moved into the lane beside");
     let out = d.orders.pull_out.expect("blending across");
     assert!((out.offset_m.abs() - 3.0).abs() < 1.0, "{out:?}");
@@ -77,7 +102,7 @@ fn a_driver_passes_a_parked_car_when_the_lane_beside_has_room_and_holds_short_if
     );
     // With a car beside it in the new lane it holds short of the parked car.
     let mut d = driver(mine, 40.0, 8.0);
-    let hold = pass_parked(
+    let hold = pass_parked_now(
         &mut d,
         7,
         net,
@@ -93,7 +118,7 @@ fn a_driver_passes_a_parked_car_when_the_lane_beside_has_room_and_holds_short_if
     // A standing car that is not parked (a queue) is no reason to change lanes.
     let mut d = driver(mine, 40.0, 8.0);
     let queued = Obstacle { who: 3, ..parked };
-    assert_eq!(pass_parked(&mut d, 7, net, &VIEW, &[queued]), None);
+    assert_eq!(pass_parked_now(&mut d, 7, net, &VIEW, &[queued]), None);
     assert_eq!(d.lane(), mine);
 }
 
@@ -113,11 +138,25 @@ fn a_car_overtakes_a_slow_one_after_following_it_for_a_while_and_moves_back_righ
     let slow = on(net, mine, 60.0, 4.0, 2);
     let mut d = driver(mine, 40.0, 6.0);
     for t in [0.0, 1.0, 2.0, 2.9] {
-        assert!(!overtake_slow(&mut d, 7, net, &NO_ONE_PARKED, &[slow], t));
+        assert!(!overtake_slow_now(
+            &mut d,
+            7,
+            net,
+            &NO_ONE_PARKED,
+            &[slow],
+            t
+        ));
         assert_eq!(d.lane(), mine, "still following at {t} s");
     }
     assert_eq!(d.lane_changes.slow_lead, Some((2, 0.0)));
-    assert!(overtake_slow(&mut d, 7, net, &NO_ONE_PARKED, &[slow], 3.0));
+    assert!(overtake_slow_now(
+        &mut d,
+        7,
+        net,
+        &NO_ONE_PARKED,
+        &[slow],
+        3.0
+    ));
     assert_eq!(d.lane(), beside, "overtakes on the left after 3 s");
     assert!(d.lane_changes.keep_right);
     assert!(d.orders.pull_out.is_some(), "blends across");
@@ -126,7 +165,7 @@ fn a_car_overtakes_a_slow_one_after_following_it_for_a_while_and_moves_back_righ
     let mut d = driver(beside, 100.0, 10.0);
     d.lane_changes.keep_right = true;
     let beside_it = on(net, mine, 99.0, 4.0, 2);
-    assert!(!overtake_slow(
+    assert!(!overtake_slow_now(
         &mut d,
         7,
         net,
@@ -136,7 +175,7 @@ fn a_car_overtakes_a_slow_one_after_following_it_for_a_while_and_moves_back_righ
     ));
     assert_eq!(d.lane(), beside, "no room while the slow car is beside");
     let behind = on(net, mine, 75.0, 4.0, 2);
-    assert!(overtake_slow(
+    assert!(overtake_slow_now(
         &mut d,
         7,
         net,
@@ -157,7 +196,7 @@ fn no_overtaking_of_the_ego_a_queue_a_nearly_as_fast_car_into_a_slow_lane_or_by_
     let v0 = net.lanes[mine].speed_limit_mps;
     let stays = |d: &mut Driver, obs: &[Obstacle]| {
         for t in [0.0, 5.0, 10.0] {
-            overtake_slow(d, 7, net, &VIEW, obs, t);
+            overtake_slow_now(d, 7, net, &VIEW, obs, t);
         }
         d.lane() == mine
     };
@@ -217,7 +256,7 @@ fn after_a_lane_change_the_driver_settles_before_the_next() {
     d.lane_changes.keep_right = true;
     d.lane_changes.next_change_s = 30.0;
     let behind = on(net, mine, 75.0, 4.0, 2);
-    assert!(!overtake_slow(
+    assert!(!overtake_slow_now(
         &mut d,
         7,
         net,
@@ -226,7 +265,7 @@ fn after_a_lane_change_the_driver_settles_before_the_next() {
         29.0
     ));
     assert_eq!(d.lane(), beside, "settling");
-    assert!(overtake_slow(
+    assert!(overtake_slow_now(
         &mut d,
         7,
         net,

@@ -205,9 +205,12 @@ impl Traffic {
                 continue;
             };
             let before = d.reservation;
-            d.hold_short_m = super::lane_change::pass_parked(d, i, net, &view, &obstacles);
+            // A driver that passed a parked car is under the pull-out's orders, which
+            // `overtake_slow` reads before `ahead`, so the one look ahead serves both.
+            let ahead = super::lane_change::leader_ahead(d, i, net, &obstacles);
+            d.hold_short_m = super::lane_change::pass_parked(d, i, net, &view, &obstacles, ahead);
             if d.hold_short_m.is_none()
-                && super::lane_change::overtake_slow(d, i, net, &view, &obstacles, t)
+                && super::lane_change::overtake_slow(d, i, net, &view, &obstacles, ahead, t)
             {
                 self.overtaking_lane_changes += 1;
             }
