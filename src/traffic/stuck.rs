@@ -47,8 +47,12 @@ pub struct StuckRemoval {
     pub t_s: f64,
     /// The actor's body name.
     pub actor: String,
-    /// How long it had stood (s).
+    /// How long it had counted as idle (s).
     pub idle_s: f64,
+    /// Where it stood (world x, y in m).
+    pub position_m: [f64; 2],
+    /// Whether its lane ends at a signal (a queue at a light, a left turn that found no gap).
+    pub at_signal: bool,
 }
 
 /// What the watch knows of one driver at a decision.
@@ -189,8 +193,16 @@ impl StuckWatch {
         spaced.then_some(actor)
     }
 
-    /// Records that `actor` (named `name`) was removed at `t_s`.
-    pub fn record(&mut self, actor: usize, name: &str, t_s: f64) {
+    /// Records that `actor` (named `name`) was removed at `t_s`, standing at `position_m`,
+    /// on a lane that ends at a signal or not.
+    pub fn record(
+        &mut self,
+        actor: usize,
+        name: &str,
+        t_s: f64,
+        position_m: [f64; 2],
+        at_signal: bool,
+    ) {
         let since = self
             .clocks
             .get_mut(actor)
@@ -201,6 +213,8 @@ impl StuckWatch {
             t_s,
             actor: name.to_owned(),
             idle_s: t_s - since,
+            position_m,
+            at_signal,
         });
     }
 }
@@ -231,9 +245,14 @@ impl Traffic {
             })
             .collect();
         if let Some(i) = self.stuck.update(t_s, &drivers) {
+            let position_m = match &self.actors[i].motion {
+                Motion::Drive(d) => d.pose(net).0,
+                _ => [0.0; 2],
+            };
+            let at_signal = drivers.iter().any(|d| d.actor == i && d.light.is_some());
             self.actors[i].motion = Motion::Inactive;
             let name = self.actors[i].name.clone();
-            self.stuck.record(i, &name, t_s);
+            self.stuck.record(i, &name, t_s, position_m, at_signal);
         }
     }
 

@@ -28,10 +28,11 @@ fn a_driver_standing_ninety_seconds_is_removed_and_not_before() {
     assert_eq!(w.update(0.0, &[idle(3, 0.0)]), None);
     assert_eq!(w.update(89.9, &[idle(3, 0.5)]), None);
     assert_eq!(w.update(90.0, &[idle(3, 0.5)]), Some(3));
-    w.record(3, "vehicle_3", 90.0);
+    w.record(3, "vehicle_3", 90.0, [1.0, 2.0], false);
     assert_eq!(w.removed().len(), 1);
     assert_eq!(w.removed()[0].actor, "vehicle_3");
     assert!((w.removed()[0].idle_s - 90.0).abs() < 1e-9);
+    assert_eq!(w.removed()[0].position_m, [1.0, 2.0]);
 }
 
 #[test]
@@ -64,7 +65,7 @@ fn a_driver_that_stood_through_a_green_is_not_excused_by_the_reds() {
         Some(0),
         "the green is over: it has stood 125 s"
     );
-    w.record(0, "vehicle_0", 135.0);
+    w.record(0, "vehicle_0", 135.0, [0.0, 0.0], true);
     assert!((w.removed()[0].idle_s - 125.0).abs() < 1e-9);
 
     // Stood through a green early: removed 90 s after it stopped, red or not.
@@ -98,7 +99,7 @@ fn the_longest_idle_goes_first_and_removals_are_ten_seconds_apart() {
     w.update(0.0, &[idle(1, 0.0), idle(2, 5.0)]);
     w.update(5.0, &[idle(1, 0.0), idle(2, 0.0)]);
     assert_eq!(w.update(95.0, &[idle(1, 0.0), idle(2, 0.0)]), Some(1));
-    w.record(1, "vehicle_1", 95.0);
+    w.record(1, "vehicle_1", 95.0, [0.0, 0.0], false);
     assert_eq!(w.update(100.0, &[idle(2, 0.0)]), None, "too soon after");
     assert_eq!(w.update(105.0, &[idle(2, 0.0)]), Some(2));
 }
@@ -162,5 +163,17 @@ fn a_driver_queued_behind_a_parked_ego_leaves_after_ninety_seconds() {
         .find(|r| r.actor == traffic.actors[follower].name)
         .expect("the removal is reported");
     assert!(record.idle_s >= STUCK_AFTER_S);
+    assert!(
+        !record.at_signal,
+        "the lane chosen does not end at a signal"
+    );
+    let stood = net.lanes[lane]
+        .path
+        .point_at(path.project(record.position_m).map_or(0.0, |p| p.s_m));
+    assert!(
+        (stood[0] - record.position_m[0]).hypot(stood[1] - record.position_m[1]) < 1.0,
+        "it stood on its lane: {:?}",
+        record.position_m
+    );
     assert!(traffic.actor_pose(follower).is_none(), "out of the world");
 }
