@@ -177,3 +177,64 @@ fn a_driver_queued_behind_a_parked_ego_leaves_after_ninety_seconds() {
     );
     assert!(traffic.actor_pose(follower).is_none(), "out of the world");
 }
+
+/// A background driver queued behind the ego parked on a lane that ends at a signal: the reds
+/// before its first green excuse it, and it leaves the world once it has stood through a whole
+/// green and 90 s (counted from when it stopped), whichever comes later.
+#[test]
+fn a_driver_queued_at_a_signal_behind_a_parked_ego_leaves_after_standing_through_a_green() {
+    let mut rig = test_rig::arterial(3);
+    let lane = rig.long_lane(90.0, |l| matches!(l.end_control, EndControl::Signal { .. }));
+    let EndControl::Signal { signal, approach } = rig.town.network.lanes[lane].end_control else {
+        unreachable!("chosen for its signal");
+    };
+    let (at, _) = rig.park_ego(lane, 60.0);
+    let mut traffic = rig.traffic(Density::Low, 3, at);
+    let follower = test_rig::send_car(&mut traffic, lane, 5.0, 8.0);
+    let test_rig::Rig { mut sim, .. } = rig;
+    let mut stopped_at: Option<f64> = None;
+    let mut saw_red = false;
+    let mut green_began = false;
+    let mut green_ended_at = None;
+    let mut removed_at = None;
+    while sim.time_s() < 400.0 && removed_at.is_none() {
+        let ego = sim.ego_state();
+        traffic.step(&mut sim, &ego);
+        sim.step(Action::FULL_BRAKE).expect("physics");
+        let t = sim.time_s();
+        let green = traffic.light_states()[signal][approach] == LightState::Green;
+        match &traffic.actors[follower].motion {
+            Motion::Drive(d) if d.speed_mps > STOPPED_SPEED_MPS => {
+                (stopped_at, saw_red, green_began, green_ended_at) = (None, false, false, None);
+            }
+            Motion::Drive(_) => {
+                stopped_at.get_or_insert(t);
+                // A green counts once it began while the driver stood.
+                saw_red |= !green;
+                green_began |= green && saw_red;
+                if !green && green_began && green_ended_at.is_none() {
+                    green_ended_at = Some(t);
+                }
+            }
+            _ => removed_at = Some(t),
+        }
+    }
+    let removed_at = removed_at.expect("the queued driver was removed");
+    let stopped_at = stopped_at.expect("it stood");
+    let green_ended_at = green_ended_at.expect("it stood through a whole green first");
+    let due = (stopped_at + STUCK_AFTER_S).max(green_ended_at);
+    eprintln!(
+        "stopped {stopped_at:.2} s, green over {green_ended_at:.2} s, removed {removed_at:.2} s"
+    );
+    assert!(
+        (due - 0.1..due + 0.3).contains(&removed_at),
+        "removed at {removed_at:.2} s; stopped at {stopped_at:.2} s, green over at \
+         {green_ended_at:.2} s"
+    );
+    let record = traffic
+        .stuck_removals()
+        .iter()
+        .find(|r| r.actor == traffic.actors[follower].name)
+        .expect("the removal is reported");
+    assert!(record.at_signal, "its lane ends at a signal");
+}
