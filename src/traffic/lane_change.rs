@@ -53,7 +53,7 @@ const OVERTAKE_ROAD_M: f64 = 60.0;
 /// No lane change of a driver's own choosing within this long of the last (s).
 const SETTLE_S: f64 = 8.0;
 
-/// The nearest road user on the driver's path ahead within [`LOOK_AHEAD_M`] (gap m, speed
+/// The nearest road user on the driver's path ahead within `LOOK_AHEAD_M` (gap m, speed
 /// m/s, who), which both lane-change decisions read: computed once per decision for a driver
 /// that may make one (no orders, on a driving lane), `None` for the others.
 pub fn leader_ahead(
