@@ -11,7 +11,7 @@ mod run_args;
 
 pub use gym_serve::{GymServeArgs, serve};
 pub use rco_args::{RcoArgs, Switch};
-pub use render_args::RenderArgs;
+pub use render_args::{RenderArgs, RenderThreadsArgs};
 pub use run_args::{Clock, RunArgs};
 
 /// Whether `RCO_TRACE` asks for every decision on stderr.

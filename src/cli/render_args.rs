@@ -26,3 +26,12 @@ impl RenderArgs {
         }
     }
 }
+
+/// How the closed loop draws its cameras.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct RenderThreadsArgs {
+    /// Cameras drawn at once, each by a GL context on a thread of its own: 0 (the default)
+    /// draws every rendered camera at once, 1 one after another. The images are the same.
+    #[arg(long, default_value_t = 0)]
+    pub render_threads: usize,
+}

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 
-use super::{RcoArgs, RenderArgs, trace_from_env};
+use super::{RcoArgs, RenderArgs, RenderThreadsArgs, trace_from_env};
 use crate::closed_loop::RunConfig;
 use crate::deficit::{DeficitClass, DeficitConfig, DeficitFill, DeficitPattern};
 
@@ -114,6 +114,9 @@ pub struct RunArgs {
     /// The cameras' flags.
     #[command(flatten)]
     pub render: RenderArgs,
+    /// How the cameras are drawn.
+    #[command(flatten)]
+    pub render_threads: RenderThreadsArgs,
 }
 
 impl RunArgs {
@@ -190,6 +193,7 @@ impl RunArgs {
                 seed: self.seed,
             },
             render: self.render.config(),
+            render_threads: self.render_threads.render_threads,
             wall_limit_s,
             out_dir: self.out,
             rco: self.rco.setup()?,

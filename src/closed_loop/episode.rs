@@ -23,7 +23,7 @@ use crate::deficit::{DeficitPainter, PixelBox};
 use crate::metrics::monitor::{EndReason, InfractionMonitor};
 use crate::perception::{CameraView, Detection, Perception, StopLineFinder};
 use crate::rco::Rco;
-use crate::render::{CameraRenderer, Passes, Pinhole, image_files};
+use crate::render::{ParallelRenderer, Passes, Pinhole, image_files};
 use crate::route::Route;
 use crate::stage::town_world::TownWorld;
 use crate::vehicle::{Action, CAMERA_LABELS};
@@ -79,7 +79,7 @@ impl Standstill {
 pub(super) struct Episode {
     route_id: String,
     world: TownWorld,
-    renderer: Option<CameraRenderer>,
+    renderer: Option<ParallelRenderer>,
     painter: DeficitPainter,
     perception: Perception,
     agent: Box<dyn Agent>,
@@ -137,7 +137,11 @@ impl Episode {
         let expert =
             driver.is_none() && config.python_agent.is_none() && config.agent == AgentKind::Expert;
         let renderer = if !expert || config.out_dir.is_some() {
-            Some(CameraRenderer::new(world.sim.model(), config.render)?)
+            Some(ParallelRenderer::new(
+                world.sim.model(),
+                config.render,
+                config.render_lanes(),
+            )?)
         } else {
             None
         };
@@ -279,13 +283,18 @@ impl Episode {
         )
         .path_ahead_car(&ego, 5.0, 7);
         self.stop_line_m = None;
-        for (ci, cam) in cams.iter().enumerate() {
-            if !self.cameras.renders(ci) {
-                continue;
-            }
+        let rendered: Vec<(usize, usize)> = cams
+            .iter()
+            .enumerate()
+            .filter(|&(ci, _)| self.cameras.renders(ci))
+            .map(|(ci, &cam)| (ci, cam))
+            .collect();
+        let ids: Vec<usize> = rendered.iter().map(|&(_, cam)| cam).collect();
+        let frames = r.render(world.sim.data_mut(), &ids, Passes::PERCEPTION);
+        for (&(ci, cam), frame) in rendered.iter().zip(frames) {
             let world_from_camera =
-                Pinhole::world_from_camera(world.sim.data(), *cam, config.width, config.height);
-            let Ok(mut frame) = r.render(world.sim.data_mut(), *cam, Passes::PERCEPTION) else {
+                Pinhole::world_from_camera(world.sim.data(), cam, config.width, config.height);
+            let Ok(mut frame) = frame else {
                 break;
             };
             let clean_rgb = self.clean_frames.then(|| frame.rgb.clone());
@@ -463,8 +472,9 @@ impl Episode {
         })?;
         let mut images = Vec::new();
         let cams = self.world.sim.ego().cameras;
-        for (ci, (label, cam)) in CAMERA_LABELS.iter().zip(cams).enumerate() {
-            let mut frame = r.render(self.world.sim.data_mut(), cam, Passes::ALL)?;
+        let frames = r.render(self.world.sim.data_mut(), &cams, Passes::ALL);
+        for (ci, (label, frame)) in CAMERA_LABELS.iter().zip(frames).enumerate() {
+            let mut frame = frame?;
             self.painter.paint(&mut frame, r.objects(), ci, self.frames);
             let path = dir.join(format!("{label}_rgb.png"));
             image_files::write_rgb(&path, &frame)?;

@@ -131,9 +131,21 @@ pub struct RunConfig {
     pub observer: Option<SharedSink>,
     /// Which cameras are rendered (all three but for cost measurements).
     pub cameras: CameraRig,
+    /// How many cameras are drawn at once, each by a GL context on a thread of its own; 0
+    /// (the default) draws every rendered camera at once, 1 one after another. The images
+    /// are the same either way ([`crate::render::parallel`]).
+    pub render_threads: usize,
 }
 
 impl RunConfig {
+    /// How many cameras are drawn at once: `render_threads`, or every rendered camera for 0.
+    pub fn render_lanes(&self) -> usize {
+        match self.render_threads {
+            0 => self.cameras.count(),
+            n => n,
+        }
+    }
+
     /// The agent's name.
     pub fn agent_label(&self) -> String {
         if let Some(p) = &self.python_agent {
@@ -229,6 +241,7 @@ impl Default for RunConfig {
             interrupt: None,
             observer: None,
             cameras: CameraRig::All,
+            render_threads: 0,
         }
     }
 }

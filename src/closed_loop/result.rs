@@ -340,6 +340,7 @@ pub fn bench_report(result: &RunResult, config: &RunConfig) -> serde_json::Value
         "route": result.route_id,
         "agent": config.agent_label(),
         "cameras": config.cameras.count(),
+        "render_threads": config.render_lanes(),
         "width": config.render.width,
         "height": config.render.height,
         "game_time_s": result.game_time_s,

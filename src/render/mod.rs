@@ -1,17 +1,22 @@
 //! Headless rendering of the ego car's three cameras (left, front, right): RGB, metric
 //! depth and object segmentation, through EGL with no display server, plus writing them
-//! as PNG files; the pinhole camera model every reader of the frames shares.
+//! as PNG files, one camera after another or several at once; the pinhole camera model every
+//! reader of the frames shares.
 
 pub mod camera_renderer;
 pub(crate) mod egl_context;
 pub mod frustum;
+mod gl_target;
 pub mod image_files;
 pub mod objects;
+pub mod parallel;
 pub mod pinhole;
 pub mod preset;
+mod scene_view;
 
 pub use camera_renderer::{CameraFrame, CameraRenderer, Passes};
 pub use objects::{ObjectInfo, ObjectTable, VisibleObject, visible_objects};
+pub use parallel::ParallelRenderer;
 pub use pinhole::Pinhole;
 pub use preset::{RenderConfig, RenderPreset, Tessellation};
 

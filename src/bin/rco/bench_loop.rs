@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use rco::closed_loop::{CameraRig, RunConfig, bench_report};
 
-use rco::cli::{RcoArgs, RenderArgs};
+use rco::cli::{RcoArgs, RenderArgs, RenderThreadsArgs};
 
 #[derive(clap::Args, Debug)]
 pub struct BenchLoopArgs {
@@ -41,6 +41,8 @@ pub struct BenchLoopArgs {
     rco: RcoArgs,
     #[command(flatten)]
     render: RenderArgs,
+    #[command(flatten)]
+    render_threads: RenderThreadsArgs,
 }
 
 /// Drives the route for the time asked and reports the throughput.
@@ -59,6 +61,7 @@ pub fn bench_loop(args: BenchLoopArgs) -> anyhow::Result<()> {
             ..Default::default()
         },
         render: args.render.config(),
+        render_threads: args.render_threads.render_threads,
         density: args.density,
         seed: args.seed,
         max_game_s: Some(args.seconds),

@@ -1,0 +1,107 @@
+//! One camera's view on the CPU side: MuJoCo's abstract scene (`MjvScene`) updated from the
+//! model's state for a fixed camera, and culled to the camera's frustum. It holds no GL
+//! object, so it may be updated on one thread and drawn on another ([`super::parallel`]).
+
+use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_model::traits::ModelType;
+
+use super::RenderError;
+use super::frustum::{Culled, cull_scene};
+use super::preset::RenderConfig;
+
+/// A camera's abstract scene and how it is culled.
+pub(crate) struct SceneView {
+    scene: MjvScene,
+    option: MjvOption,
+    /// Width over height of the image.
+    aspect: f32,
+    /// Drop geoms outside the camera's frustum before drawing.
+    frustum_culling: bool,
+    /// Geoms the last update culled.
+    culled: Culled,
+}
+
+impl SceneView {
+    /// A scene for `render_model` (the model as the renderer draws it), with the preset's
+    /// shadows, reflections and the world's fog.
+    pub(crate) fn new(render_model: &MjModel, config: RenderConfig, fog: bool) -> Self {
+        let mut scene = MjvScene::new(render_model, render_model.ngeom() as usize + 100);
+        // SAFETY: only render flags are written, indices in range.
+        unsafe {
+            let flags = &mut scene.ffi_mut().flags;
+            flags[MjtRndFlag::mjRND_SHADOW as usize] = config.preset.shadows() as u8;
+            flags[MjtRndFlag::mjRND_REFLECTION as usize] = config.preset.reflections() as u8;
+            flags[MjtRndFlag::mjRND_SKYBOX as usize] = 1;
+            flags[MjtRndFlag::mjRND_FOG as usize] = fog as u8;
+            flags[MjtRndFlag::mjRND_HAZE as usize] = fog as u8;
+        }
+        Self {
+            scene,
+            option: MjvOption {
+                sitegroup: [0; 6],
+                ..MjvOption::default()
+            },
+            aspect: config.width as f32 / config.height as f32,
+            frustum_culling: config.preset.culls_to_frustum(),
+            culled: Culled::default(),
+        }
+    }
+
+    /// Turns culling on or off; `allowed` is whether the preset permits it.
+    pub(crate) fn set_frustum_culling(&mut self, on: bool, allowed: bool) {
+        self.frustum_culling = on && allowed;
+    }
+
+    /// What the last update culled.
+    pub(crate) fn culled(&self) -> Culled {
+        self.culled
+    }
+
+    /// Updates the scene for camera `camera_id` of the model in its current state, and culls it.
+    ///
+    /// # Errors
+    /// [`RenderError::NoSuchCamera`] when the camera id is out of range.
+    pub(crate) fn update<M: ModelType>(
+        &mut self,
+        data: &mut MjData<M>,
+        camera_id: usize,
+    ) -> Result<(), RenderError> {
+        let ncam = data.model().ncam() as usize;
+        if camera_id >= ncam {
+            return Err(RenderError::NoSuchCamera {
+                id: camera_id,
+                count: ncam,
+            });
+        }
+        let mut camera = MjvCamera::new_fixed(camera_id);
+        self.scene
+            .update(data, &self.option, &MjvPerturb::default(), &mut camera);
+        self.culled = if self.frustum_culling {
+            // SAFETY: the scene was just updated; only its geom list is filtered.
+            unsafe { cull_scene(self.scene.ffi_mut(), self.aspect) }
+        } else {
+            Culled::default()
+        };
+        Ok(())
+    }
+
+    /// The scene, for drawing.
+    pub(crate) fn scene_mut(&mut self) -> &mut MjvScene {
+        &mut self.scene
+    }
+
+    /// The scene's geoms (what segmentation colours index).
+    pub(crate) fn geoms(&self) -> &[MjvGeom] {
+        self.scene.geoms()
+    }
+
+    /// Switches MuJoCo's segmentation colouring on or off for the next draw.
+    pub(crate) fn set_segmentation(&mut self, on: bool) {
+        // SAFETY: only render flags are written, indices in range.
+        unsafe {
+            let flags = &mut self.scene.ffi_mut().flags;
+            flags[MjtRndFlag::mjRND_SEGMENT as usize] = on as u8;
+            flags[MjtRndFlag::mjRND_IDCOLOR as usize] = on as u8;
+        }
+    }
+}

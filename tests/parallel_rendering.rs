@@ -1,0 +1,129 @@
+//! Protects drawing several cameras at once (`ParallelRenderer`, `RunConfig::render_threads`):
+//! on a town with traffic, its colour, depth and segmentation are those of the sequential
+//! renderer bit for bit, however many cameras run at once; a bad camera is that camera's
+//! error and the others still render; and a closed-loop episode ends in the same state
+//! whichever way its cameras are drawn.
+
+use std::sync::Arc;
+
+use rco::closed_loop::{self, RunConfig};
+use rco::control::PathFollower;
+use rco::render::{
+    CameraFrame, CameraRenderer, ParallelRenderer, Passes, RenderConfig, RenderError,
+};
+use rco::route::Route;
+use rco::stage::town_world::TownWorld;
+use rco::traffic::Density;
+use rco::vehicle::Action;
+
+/// `downtown_05` with medium traffic, driven `seconds` along its route.
+fn driven(seconds: f64) -> TownWorld {
+    let (route, town) = Route::load("downtown_05").expect("loads");
+    let mut world =
+        TownWorld::new(route, Arc::new(town), Some(Density::Medium), 3).expect("builds");
+    let mut follower = PathFollower::for_sedan(world.sim.sedan());
+    let per = (0.05 / world.sim.timestep_s()).round() as u64;
+    let mut action = Action::default();
+    while world.sim.time_s() < seconds {
+        if world.sim.steps().is_multiple_of(per) {
+            let ego = world.sim.ego_state();
+            action = follower.action(&world.route.plan.path, &ego, 6.0, 0.05);
+        }
+        world.step(action).expect("steps");
+    }
+    world
+}
+
+fn same(a: &CameraFrame, b: &CameraFrame) -> bool {
+    a.rgb == b.rgb && a.depth_m == b.depth_m && a.segmentation == b.segmentation
+}
+
+#[test]
+fn cameras_drawn_at_once_give_the_sequential_images_bit_for_bit() {
+    let config = RenderConfig::default();
+    let mut world = driven(4.0);
+    let cams = world.sim.ego().cameras;
+    let mut sequential = CameraRenderer::new(world.sim.model(), config).expect("EGL");
+    let mut three = ParallelRenderer::new(world.sim.model(), config, 3).expect("EGL");
+    // Two lanes for three cameras: one batch of two, then one.
+    let mut two = ParallelRenderer::new(world.sim.model(), config, 2).expect("EGL");
+    assert_eq!((three.lanes(), two.lanes()), (3, 2));
+    for round in 0..3 {
+        let alone: Vec<CameraFrame> = cams
+            .iter()
+            .map(|&c| {
+                sequential
+                    .render(world.sim.data_mut(), c, Passes::ALL)
+                    .expect("renders")
+            })
+            .collect();
+        for renderer in [&mut three, &mut two] {
+            let frames = renderer.render(world.sim.data_mut(), &cams, Passes::ALL);
+            assert_eq!(frames.len(), 3);
+            for (ci, (frame, reference)) in frames.into_iter().zip(&alone).enumerate() {
+                let frame = frame.expect("renders");
+                assert!(
+                    same(&frame, reference),
+                    "round {round}, camera {ci}, {} lanes: the images differ",
+                    renderer.lanes()
+                );
+            }
+        }
+        // The scenes must change between rounds for the comparison to cover motion.
+        let before = alone[1].segmentation.clone();
+        for _ in 0..100 {
+            world.step(Action::new(0.3, 0.0, 0.0)).expect("steps");
+        }
+        let after = sequential
+            .render(world.sim.data_mut(), cams[1], Passes::ALL)
+            .expect("renders");
+        assert!(after.segmentation != before, "the view did not change");
+    }
+}
+
+#[test]
+fn a_bad_camera_is_its_own_error_and_the_others_render() {
+    let config = RenderConfig {
+        width: 96,
+        height: 72,
+        ..RenderConfig::default()
+    };
+    let mut world = driven(0.5);
+    let cams = world.sim.ego().cameras;
+    let mut renderer = ParallelRenderer::new(world.sim.model(), config, 3).expect("EGL");
+    let frames = renderer.render(world.sim.data_mut(), &[cams[0], 9999, cams[2]], Passes::ALL);
+    assert!(matches!(
+        frames[1],
+        Err(RenderError::NoSuchCamera { id: 9999, .. })
+    ));
+    for i in [0, 2] {
+        let f = frames[i].as_ref().expect("renders");
+        assert_eq!(f.rgb.len(), 96 * 72 * 3);
+    }
+    // The lane that refused keeps its scene and renders the next time.
+    let again = renderer.render(world.sim.data_mut(), &cams, Passes::RGB);
+    assert!(again.iter().all(Result::is_ok), "{again:?}");
+}
+
+#[test]
+fn an_episode_ends_in_the_same_state_whichever_way_its_cameras_are_drawn() {
+    let run = |render_threads: usize| {
+        let config = RunConfig {
+            route: "downtown_05".into(),
+            max_game_s: Some(12.0),
+            render_threads,
+            ..RunConfig::default()
+        };
+        closed_loop::run(&config, |_, _, _| {}).expect("runs")
+    };
+    let at_once = run(0);
+    let one_by_one = run(1);
+    assert!(
+        at_once.perception_frames > 100,
+        "{} frames",
+        at_once.perception_frames
+    );
+    assert_eq!(at_once.digest, one_by_one.digest);
+    assert_eq!(at_once.perception_frames, one_by_one.perception_frames);
+    assert_eq!(at_once.last_decision, one_by_one.last_decision);
+}
