@@ -1,8 +1,6 @@
 //! Triangle meshes for flat world features (road surfaces, lane markings): many thin slabs in
-//! one MJCF `<mesh>` asset per square tile of the town ([`TriMesh::tiles`]), so a road of
-//! hundreds of segments is a few geoms, and a camera draws only the tiles in its view. Geom
-//! count is what MuJoCo's per-step kinematics and the renderer's draw calls scale with; the
-//! triangles drawn are what a software rasteriser's vertex work scales with. Also cylinders with
+//! one MJCF `<mesh>` asset, so a road of hundreds of segments is one geom. Geom count is what
+//! MuJoCo's per-step kinematics and the renderer's draw calls scale with. Also cylinders with
 //! MuJoCo's outline but tessellated along their length and across their caps only as finely
 //! as their look needs (signal poles and lamps, bicycle wheels), with their own normals:
 //! MuJoCo's built-in cylinder has 16 stacks and 16 cap rings, and these were a quarter of a
@@ -181,101 +179,6 @@ impl TriMesh {
         m
     }
 
-    /// The mesh cut into square tiles of `cell_m` on the ground plane. Each connected piece
-    /// (a slab, a cylinder) goes whole to the tile its centroid lies in, with its normals.
-    /// Tiles come in a fixed order (by row, then column), empty ones left out; a tile of
-    /// fewer than four vertices (MuJoCo's least for a mesh) joins the one before it. A
-    /// town-wide mesh is one geom that no camera's frustum ever excludes; its tiles are
-    /// culled one by one.
-    pub fn tiles(&self, cell_m: f64) -> Vec<TriMesh> {
-        let cell = cell_m.max(1e-3);
-        // An infinite cell keeps the mesh whole (every coordinate / ∞ floors to 0).
-        let pieces = self.pieces();
-        // Each piece's tile, from the mean of its vertices.
-        let mut sums: Vec<([f64; 2], f64)> = vec![([0.0; 2], 0.0); self.vertices.len()];
-        for (v, &p) in self.vertices.iter().zip(&pieces) {
-            let s = &mut sums[p];
-            s.0[0] += v[0];
-            s.0[1] += v[1];
-            s.1 += 1.0;
-        }
-        let tile_of = |piece: usize| {
-            let (sum, n) = sums[piece];
-            (
-                (sum[1] / n / cell).floor() as i64,
-                (sum[0] / n / cell).floor() as i64,
-            )
-        };
-        let mut tiles: std::collections::BTreeMap<(i64, i64), (TriMesh, Vec<u32>)> =
-            std::collections::BTreeMap::new();
-        let with_normals = self.normals.len() == self.vertices.len();
-        for face in &self.faces {
-            let (tile, index) = tiles
-                .entry(tile_of(pieces[face[0] as usize]))
-                .or_insert_with(|| (TriMesh::new(), vec![u32::MAX; self.vertices.len()]));
-            let mapped = face.map(|i| {
-                let slot = &mut index[i as usize];
-                if *slot == u32::MAX {
-                    *slot = tile.vertices.len() as u32;
-                    tile.vertices.push(self.vertices[i as usize]);
-                    if with_normals {
-                        tile.normals.push(self.normals[i as usize]);
-                    }
-                }
-                *slot
-            });
-            tile.faces.push(mapped);
-        }
-        let mut out: Vec<TriMesh> = Vec::with_capacity(tiles.len());
-        for (tile, _) in tiles.into_values() {
-            match out.last_mut() {
-                Some(last) if tile.vertices.len() < 4 || last.vertices.len() < 4 => {
-                    last.append(&tile);
-                }
-                _ => out.push(tile),
-            }
-        }
-        out
-    }
-
-    /// For each vertex, the smallest vertex index of the connected piece it belongs to.
-    fn pieces(&self) -> Vec<usize> {
-        let mut parent: Vec<usize> = (0..self.vertices.len()).collect();
-        fn root(parent: &mut [usize], mut i: usize) -> usize {
-            while parent[i] != i {
-                parent[i] = parent[parent[i]];
-                i = parent[i];
-            }
-            i
-        }
-        for face in &self.faces {
-            let a = root(&mut parent, face[0] as usize);
-            for &v in &face[1..] {
-                let b = root(&mut parent, v as usize);
-                let (lo, hi) = (a.min(b), a.max(b));
-                parent[hi] = lo;
-            }
-        }
-        (0..self.vertices.len())
-            .map(|i| root(&mut parent, i))
-            .collect()
-    }
-
-    /// Adds `other`'s triangles (and normals, when both have them) to this mesh.
-    fn append(&mut self, other: &TriMesh) {
-        let base = self.vertices.len() as u32;
-        let both_normals = self.normals.len() == self.vertices.len()
-            && other.normals.len() == other.vertices.len();
-        self.vertices.extend_from_slice(&other.vertices);
-        if both_normals {
-            self.normals.extend_from_slice(&other.normals);
-        } else {
-            self.normals.clear();
-        }
-        self.faces
-            .extend(other.faces.iter().map(|f| f.map(|i| i + base)));
-    }
-
     /// The `<mesh>` asset element. `inertia="shell"` keeps MuJoCo's compiler content with
     /// thin, possibly overlapping slabs; these meshes are visual (world body, no collisions).
     pub fn to_mjcf_asset(&self, name: &str) -> String {
@@ -328,39 +231,6 @@ mod tests {
         assert_eq!(m.triangle_count(), 12);
         let volume = signed_volume(&m);
         assert!((volume - 2.0 * 1.0 * 0.1).abs() < 1e-12, "{volume}");
-    }
-
-    #[test]
-    fn tiles_share_out_every_piece_whole_by_its_centroid() {
-        let mut m = TriMesh::new();
-        // Strips centred at x = 5, 15, 25, 35 on one row: 10 m tiles take one each.
-        for k in 0..4 {
-            let x = 10.0 * f64::from(k);
-            m.add_strip([x + 1.0, 2.0], [x + 9.0, 2.0], 0.5, 0.0, 0.1, 0.0);
-        }
-        let tiles = m.tiles(10.0);
-        assert_eq!(tiles.len(), 4);
-        assert!(
-            tiles
-                .iter()
-                .all(|t| t.triangle_count() == 12 && t.vertices.len() == 8)
-        );
-        // In order of the column, and the volume is all there.
-        assert!(tiles[0].vertices.iter().all(|v| v[0] < 10.0));
-        assert!(tiles[3].vertices.iter().all(|v| v[0] > 30.0));
-        let total: f64 = tiles.iter().map(signed_volume).sum();
-        assert!((total - signed_volume(&m)).abs() < 1e-9);
-        // One tile wider than the mesh keeps it whole; normals travel with their vertices.
-        assert_eq!(m.tiles(1000.0)[0].triangle_count(), m.triangle_count());
-        // A slab is never split, even across a tile border: this one straddles x = 10.
-        let mut straddling = TriMesh::new();
-        straddling.add_strip([8.0, 0.0], [12.5, 0.0], 0.5, 0.0, 0.1, 0.0);
-        let split = straddling.tiles(10.0);
-        assert_eq!(split.len(), 1);
-        assert_eq!(split[0].vertices.len(), 8);
-        let c = TriMesh::cylinder(0.5, 1.0, 8, 1, 1);
-        let whole = &c.tiles(100.0)[0];
-        assert_eq!(whole.normals.len(), whole.vertices.len());
     }
 
     #[test]

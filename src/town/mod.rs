@@ -108,19 +108,6 @@ impl Town {
 
     /// Compiles the town with an atmosphere and an actor pool into MJCF.
     pub fn compile(&self, atmosphere: &Atmosphere, pool: ActorPool, seed: u64) -> MjcfSource {
-        self.compile_tiled(atmosphere, pool, seed, compile::FLAT_TILE_M)
-    }
-
-    /// [`Town::compile`] with the flat features cut into tiles of `flat_tile_m` (m) instead
-    /// of [`compile::FLAT_TILE_M`]; `f64::INFINITY` keeps each feature one mesh. For
-    /// measuring what the tiles change.
-    pub fn compile_tiled(
-        &self,
-        atmosphere: &Atmosphere,
-        pool: ActorPool,
-        seed: u64,
-        flat_tile_m: f64,
-    ) -> MjcfSource {
         compile::compile(
             &self.spec.name,
             &self.network,
@@ -128,7 +115,6 @@ impl Town {
             atmosphere,
             pool,
             seed,
-            flat_tile_m,
         )
     }
 }

@@ -67,11 +67,6 @@ pub(super) const CAR_COLOURS: [[f64; 3]; 8] = [
     [0.35, 0.22, 0.15],
 ];
 
-/// Side of the square tiles the flat features (road surfaces, markings, sidewalks) are cut
-/// into (m): small enough that a camera's frustum excludes most of a town's, large enough
-/// that a block is a few draws.
-pub const FLAT_TILE_M: f64 = 60.0;
-
 /// Names of a signal head's lamps (geom names), red, yellow, green.
 pub fn lamp_geom_names(signal: usize, approach: usize) -> [String; 3] {
     ["red", "yellow", "green"].map(|c| format!("traffic_light_{signal}_{approach}_lamp_{c}"))
@@ -93,7 +88,7 @@ pub(super) fn rgb(c: [f64; 3]) -> String {
     format!("{:.3} {:.3} {:.3}", c[0], c[1], c[2])
 }
 
-/// Compiles the town into MJCF, its flat features cut into tiles of `flat_tile_m` (m).
+/// Compiles the town into MJCF.
 pub fn compile(
     name: &str,
     net: &Network,
@@ -101,13 +96,11 @@ pub fn compile(
     atmosphere: &Atmosphere,
     pool: ActorPool,
     seed: u64,
-    flat_tile_m: f64,
 ) -> MjcfSource {
     let mut xml = String::new();
     let mut assets = String::new();
     header::write(&mut xml, name, net, atmosphere);
-    // Flat features as meshes, cut into tiles so that each camera draws only the tiles in
-    // its view (a town-wide mesh is never outside any frustum).
+    // Flat features as meshes.
     let (road, bike, sidewalk) = roads::surfaces(net);
     let (white, yellow) = markings::paint(net);
     for (mesh_name, mesh, material) in [
@@ -117,15 +110,15 @@ pub fn compile(
         ("marking_yellow", &yellow, "paint_yellow"),
         ("sidewalk_surface", &sidewalk, "pavement"),
     ] {
-        for (i, tile) in mesh.tiles(flat_tile_m).iter().enumerate() {
-            let tile_name = format!("{mesh_name}_{i}");
-            assets.push_str(&tile.to_mjcf_asset(&tile_name));
-            assets.push('\n');
-            let _ = writeln!(
-                xml,
-                r#"    <geom name="{tile_name}" type="mesh" mesh="{tile_name}" material="{material}" contype="0" conaffinity="0"/>"#
-            );
+        if mesh.is_empty() {
+            continue;
         }
+        assets.push_str(&mesh.to_mjcf_asset(mesh_name));
+        assets.push('\n');
+        let _ = writeln!(
+            xml,
+            r#"    <geom name="{mesh_name}" type="mesh" mesh="{mesh_name}" material="{material}" contype="0" conaffinity="0"/>"#
+        );
     }
     // One stream of colours: the parked cars', then the pool's cars and clothes.
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_ca75);
