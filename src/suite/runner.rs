@@ -77,6 +77,8 @@ pub struct ClosedLoopRunner {
     /// The results folder the recordings go into (`recordings/<hash>.rrd`); none: no
     /// recordings whatever the policy.
     pub results: Option<std::path::PathBuf>,
+    /// Each episode's `RunConfig::render_threads` (0: its cameras drawn at once).
+    pub render_threads: usize,
 }
 
 impl EpisodeRunner for ClosedLoopRunner {
@@ -86,6 +88,7 @@ impl EpisodeRunner for ClosedLoopRunner {
             Err(e) => return Outcome::Failed(e.to_string()),
         };
         config.interrupt = self.interrupt.clone();
+        config.render_threads = self.render_threads;
         let recording = match (&self.results, self.record) {
             (Some(root), RecordPolicy::Failures | RecordPolicy::All) => {
                 let path = root.join(super::store::recording_path(&episode.hash));

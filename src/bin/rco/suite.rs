@@ -83,7 +83,8 @@ struct RunArgs {
     #[arg(long)]
     shard_count: Option<u32>,
     /// Episodes at once, each on its own thread with its own GL context; with more than one,
-    /// LP_NUM_THREADS=0 is set (unless already set) to hold llvmpipe to each worker's thread.
+    /// LP_NUM_THREADS=0 is set (unless already set) to hold llvmpipe to each worker's thread,
+    /// and each episode draws its cameras one after another.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
     /// Run episodes whose record says they failed again.
@@ -277,7 +278,10 @@ fn shard_of(args: &RunArgs) -> anyhow::Result<Shard> {
 
 /// With several workers, holds llvmpipe to each worker's own thread (`LP_NUM_THREADS=0`: it
 /// rasterises in the calling thread, one thread per worker) unless the user set it; returns
-/// the value the workers run with.
+/// the value the workers run with. Measured against one rasterising thread per context
+/// (`LP_NUM_THREADS=1`): `rco suite run suites/smoke.toml --jobs 2` took 25.7–26.3 s with 0
+/// and 32.1–32.8 s with 1 (alternated twice, AMD EPYC host), though two `rco bench-loop`
+/// processes at once ran faster with 1 (or the default) than with 0.
 fn hold_llvmpipe(jobs: usize) -> Option<String> {
     const VAR: &str = "LP_NUM_THREADS";
     if jobs > 1 && std::env::var_os(VAR).is_none() {
@@ -304,6 +308,10 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
             Record::All => suite::RecordPolicy::All,
         },
         results: Some(args.out.clone()),
+        // With several workers the cores are taken: an episode's cameras drawn at once
+        // only compete with the other workers (two `rco bench-loop` processes at once on
+        // two cores: 4.35× real time summed against 5.38× drawn one after another).
+        render_threads: if args.jobs > 1 { 1 } else { 0 },
     };
     eprintln!(
         "rco suite run {}: {} episodes, shard {}/{}, {} worker(s){}, into {}",
@@ -340,6 +348,7 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     let mut printed = serde_json::to_value(&summary)?;
     printed["lp_num_threads"] = serde_json::json!(lp_num_threads);
+    printed["render_threads"] = serde_json::json!(runner.render_threads);
     println!("{}", serde_json::to_string_pretty(&printed)?);
     if let Some(code) = interrupts.exit_code() {
         eprintln!("rco suite run: interrupted; rerun the same command to go on");
