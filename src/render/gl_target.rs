@@ -12,8 +12,8 @@ use std::mem::ManuallyDrop;
 use mujoco_rs::prelude::*;
 
 use super::RenderError;
-use super::camera_renderer::{CameraFrame, Passes};
 use super::egl_context::{self, HeadlessGl};
+use super::frame::{CameraFrame, Passes};
 use super::objects::ObjectTable;
 use super::preset::RenderConfig;
 use super::scene_view::SceneView;

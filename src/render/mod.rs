@@ -5,6 +5,7 @@
 
 pub mod camera_renderer;
 pub(crate) mod egl_context;
+pub mod frame;
 pub mod frustum;
 mod gl_target;
 pub mod image_files;

@@ -19,7 +19,7 @@ use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
 
 use super::RenderError;
-use super::camera_renderer::{CameraFrame, Passes};
+use super::frame::{CameraFrame, Passes};
 use super::gl_target::{self, GlTarget};
 use super::objects::ObjectTable;
 use super::preset::RenderConfig;
