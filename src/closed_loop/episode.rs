@@ -294,8 +294,13 @@ impl Episode {
         for (&(ci, cam), frame) in rendered.iter().zip(frames) {
             let world_from_camera =
                 Pinhole::world_from_camera(world.sim.data(), cam, config.width, config.height);
-            let Ok(mut frame) = frame else {
-                break;
+            let mut frame = match frame {
+                Ok(f) => f,
+                Err(e) => {
+                    // This frame goes on without the camera; the agent sees what was drawn.
+                    log::warn!("camera {ci} not drawn at {:.2} s: {e}", world.sim.time_s());
+                    continue;
+                }
             };
             let clean_rgb = self.clean_frames.then(|| frame.rgb.clone());
             let car_from_camera =

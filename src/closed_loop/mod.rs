@@ -138,11 +138,13 @@ pub struct RunConfig {
 }
 
 impl RunConfig {
-    /// How many cameras are drawn at once: `render_threads`, or every rendered camera for 0.
+    /// How many cameras are drawn at once: `render_threads`, or every rendered camera for 0;
+    /// never more than the cameras rendered (a GL context more would draw nothing).
     pub fn render_lanes(&self) -> usize {
+        let cameras = self.cameras.count();
         match self.render_threads {
-            0 => self.cameras.count(),
-            n => n,
+            0 => cameras,
+            n => n.min(cameras),
         }
     }
 
@@ -287,7 +289,25 @@ fn run_episode(
 
 #[cfg(test)]
 mod tests {
-    use super::CameraRig;
+    use super::{CameraRig, RunConfig};
+
+    #[test]
+    fn cameras_drawn_at_once_are_at_most_those_rendered() {
+        let lanes = |render_threads, cameras| {
+            RunConfig {
+                render_threads,
+                cameras,
+                ..RunConfig::default()
+            }
+            .render_lanes()
+        };
+        assert_eq!(lanes(0, CameraRig::All), 3);
+        assert_eq!(lanes(0, CameraRig::FrontOnly), 1);
+        assert_eq!(lanes(1, CameraRig::All), 1);
+        assert_eq!(lanes(2, CameraRig::All), 2);
+        assert_eq!(lanes(8, CameraRig::All), 3);
+        assert_eq!(lanes(8, CameraRig::FrontOnly), 1);
+    }
 
     #[test]
     fn the_front_rig_renders_the_front_camera_alone() {
