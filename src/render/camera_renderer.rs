@@ -64,8 +64,7 @@ impl CameraRenderer {
     /// stays off with shadows or reflections). The images are the same either way: this is
     /// for benchmarks and for the test that shows it.
     pub fn set_frustum_culling(&mut self, on: bool) {
-        self.view
-            .set_frustum_culling(on, self.config.preset.culls_to_frustum());
+        self.view.set_frustum_culling(on);
     }
 
     /// How many geoms the last render dropped as outside the camera's view or under the

@@ -98,11 +98,10 @@ impl ParallelRenderer {
             device: String::new(),
         };
         for index in 0..lanes.max(1) {
-            let (lane, device) = start_lane(index, Arc::clone(&render_model), config, &objects)?;
-            out.lanes.push(Lane {
-                view: Some(SceneView::new(&render_model, config, fog)),
-                ..lane
-            });
+            let view = SceneView::new(&render_model, config, fog);
+            let (lane, device) =
+                start_lane(index, Arc::clone(&render_model), config, &objects, view)?;
+            out.lanes.push(lane);
             out.device = device;
         }
         Ok(out)
@@ -165,20 +164,13 @@ impl Lane {
         camera: usize,
         passes: Passes,
     ) -> Result<(), RenderError> {
-        let mut view = self
-            .view
-            .take()
-            .ok_or_else(|| context_error("the camera's render thread has stopped"))?;
+        let mut view = self.view.take().ok_or_else(stopped)?;
         if let Err(e) = view.update(data, camera) {
             self.view = Some(view);
             return Err(e);
         }
-        let jobs = self
-            .jobs
-            .as_ref()
-            .ok_or_else(|| context_error("the camera's render thread has stopped"))?;
-        jobs.send(Job { view, passes })
-            .map_err(|_| context_error("the camera's render thread has stopped"))
+        let jobs = self.jobs.as_ref().ok_or_else(stopped)?;
+        jobs.send(Job { view, passes }).map_err(|_| stopped())
     }
 
     /// Waits for the lane's thread to finish its draw, and takes the scene back.
@@ -192,13 +184,14 @@ impl Lane {
     }
 }
 
-/// Starts lane `index`'s thread, which opens its GL context and waits for draws; returns the
-/// lane (its scene still to be set) and the context's device once the context is open.
+/// Starts lane `index`'s thread, which opens its GL context and waits for draws of `view`;
+/// returns the lane and the context's device once the context is open.
 fn start_lane(
     index: usize,
     render_model: Arc<MjModel>,
     config: RenderConfig,
     objects: &Arc<ObjectTable>,
+    view: SceneView,
 ) -> Result<(Lane, String), RenderError> {
     let (jobs, job_rx) = mpsc::channel::<Job>();
     let (done_tx, done) = mpsc::channel::<Done>();
@@ -237,13 +230,18 @@ fn start_lane(
         .map_err(|_| context_error("a camera's render thread stopped while starting"))??;
     Ok((
         Lane {
-            view: None,
+            view: Some(view),
             jobs: Some(jobs),
             done,
             thread: Some(thread),
         },
         device,
     ))
+}
+
+/// A lane whose thread is gone.
+fn stopped() -> RenderError {
+    context_error("the camera's render thread has stopped")
 }
 
 fn context_error(detail: &str) -> RenderError {

@@ -15,6 +15,8 @@ pub(crate) struct SceneView {
     option: MjvOption,
     /// Width over height of the image.
     aspect: f32,
+    /// Whether the preset permits culling (not with shadows or reflections).
+    culling_allowed: bool,
     /// Drop geoms outside the camera's frustum before drawing.
     frustum_culling: bool,
     /// Geoms the last update culled.
@@ -42,14 +44,15 @@ impl SceneView {
                 ..MjvOption::default()
             },
             aspect: config.width as f32 / config.height as f32,
+            culling_allowed: config.preset.culls_to_frustum(),
             frustum_culling: config.preset.culls_to_frustum(),
             culled: Culled::default(),
         }
     }
 
-    /// Turns culling on or off; `allowed` is whether the preset permits it.
-    pub(crate) fn set_frustum_culling(&mut self, on: bool, allowed: bool) {
-        self.frustum_culling = on && allowed;
+    /// Turns culling on or off (it stays off where the preset does not permit it).
+    pub(crate) fn set_frustum_culling(&mut self, on: bool) {
+        self.frustum_culling = on && self.culling_allowed;
     }
 
     /// What the last update culled.
