@@ -4,7 +4,8 @@
 //! MuJoCo's outline but tessellated along their length and across their caps only as finely
 //! as their look needs (signal poles and lamps, bicycle wheels), with their own normals:
 //! MuJoCo's built-in cylinder has 16 stacks and 16 cap rings, and these were a quarter of a
-//! town frame's vertex work on a software rasteriser.
+//! town frame's vertex work on a software rasteriser. Capsules likewise (people): MuJoCo's
+//! end caps, a side of few stacks.
 
 use std::fmt::Write as _;
 
@@ -179,6 +180,77 @@ impl TriMesh {
         m
     }
 
+    /// A capsule about the z axis, centred on the origin, with MuJoCo's own outline at
+    /// `slices` around and `cap_stacks` per end cap (MuJoCo's are half its sphere stacks: 8 by
+    /// default), so its silhouette is the same as the built-in capsule's; but with only
+    /// `side_stacks` along the straight side, where MuJoCo draws its full 16. Vertex 0 is on
+    /// +x and the end caps' rings stand at the same elevations as MuJoCo's, with a fan to each
+    /// pole; normals are the sphere's and the side's.
+    pub fn capsule(
+        radius: f64,
+        half_length: f64,
+        slices: u32,
+        cap_stacks: u32,
+        side_stacks: u32,
+    ) -> Self {
+        let (slices, cap_stacks) = (slices.max(3), cap_stacks.max(1));
+        let mut m = Self::new();
+        let azimuth = |k: u32| f64::from(k % slices) / f64::from(slices) * std::f64::consts::TAU;
+        // The side: an open cylinder.
+        let column = side_stacks.max(1) + 1;
+        for k in 0..slices {
+            let (c, s) = (azimuth(k).cos(), azimuth(k).sin());
+            for r in 0..column {
+                let z = half_length * (2.0 * f64::from(r) / f64::from(column - 1) - 1.0);
+                m.vertices.push([radius * c, radius * s, z]);
+                m.normals.push([c, s, 0.0]);
+            }
+        }
+        for k in 0..slices {
+            let j = (k + 1) % slices;
+            for r in 0..column - 1 {
+                let (b0, t0) = (k * column + r, k * column + r + 1);
+                let (b1, t1) = (j * column + r, j * column + r + 1);
+                m.faces.extend([[b0, b1, t1], [b0, t1, t0]]);
+            }
+        }
+        // The end caps: rings at elevations π/2 · i / cap_stacks for i < cap_stacks, then
+        // the pole.
+        for sign in [1.0_f64, -1.0] {
+            let first = m.vertices.len() as u32;
+            for i in 0..cap_stacks {
+                let el = sign * std::f64::consts::FRAC_PI_2 * f64::from(i) / f64::from(cap_stacks);
+                for k in 0..slices {
+                    let (c, s) = (azimuth(k).cos(), azimuth(k).sin());
+                    let n = [c * el.cos(), s * el.cos(), el.sin()];
+                    m.vertices.push([
+                        radius * n[0],
+                        radius * n[1],
+                        sign * half_length + radius * n[2],
+                    ]);
+                    m.normals.push(n);
+                }
+            }
+            let pole = m.vertices.len() as u32;
+            m.vertices.push([0.0, 0.0, sign * (half_length + radius)]);
+            m.normals.push([0.0, 0.0, sign]);
+            let at = |i: u32, k: u32| first + i * slices + k % slices;
+            let mut triangle = |a: u32, b: u32, c: u32| {
+                m.faces.push(if sign > 0.0 { [a, b, c] } else { [a, c, b] });
+            };
+            for i in 0..cap_stacks - 1 {
+                for k in 0..slices {
+                    triangle(at(i, k), at(i, k + 1), at(i + 1, k + 1));
+                    triangle(at(i, k), at(i + 1, k + 1), at(i + 1, k));
+                }
+            }
+            for k in 0..slices {
+                triangle(at(cap_stacks - 1, k), at(cap_stacks - 1, k + 1), pole);
+            }
+        }
+        m
+    }
+
     /// The `<mesh>` asset element. `inertia="shell"` keeps MuJoCo's compiler content with
     /// thin, possibly overlapping slabs; these meshes are visual (world body, no collisions).
     pub fn to_mjcf_asset(&self, name: &str) -> String {
@@ -248,5 +320,43 @@ mod tests {
         assert_eq!(m.normals[0], [1.0, 0.0, 0.0]);
         let asset = m.to_mjcf_asset("c");
         assert!(asset.contains(r#" normal=""#), "{asset}");
+    }
+
+    #[test]
+    fn a_capsule_is_closed_outward_with_mujocos_outline() {
+        let (r, h) = (0.2, 0.5);
+        let m = TriMesh::capsule(r, h, 28, 8, 2);
+        assert_eq!(m.normals.len(), m.vertices.len());
+        // Side 28 × 2 × 2; each cap 7 rows of 28 quads and a fan of 28.
+        assert_eq!(m.triangle_count(), 28 * 2 * 2 + 2 * (7 * 28 * 2 + 28));
+        // Outward, and about the capsule's volume (the 28-gon's area is 0.8 % under the circle's).
+        let exact = std::f64::consts::PI * r * r * (2.0 * h + 4.0 / 3.0 * r);
+        let volume = signed_volume(&m);
+        assert!(
+            volume > 0.95 * exact && volume < exact,
+            "{volume} against {exact}"
+        );
+        // Every vertex lies on the capsule's surface, where its normal points.
+        for (v, n) in m.vertices.iter().zip(&m.normals) {
+            let axis = [0.0, 0.0, v[2].clamp(-h, h)];
+            let d = [v[0] - axis[0], v[1] - axis[1], v[2] - axis[2]];
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            assert!((len - r).abs() < 1e-9, "{v:?}");
+            for i in 0..3 {
+                assert!((d[i] / len - n[i]).abs() < 1e-9, "{v:?} {n:?}");
+            }
+        }
+        // The cap rings stand where MuJoCo's do: at elevation π/2 · 7/8 before the pole.
+        let el = std::f64::consts::FRAC_PI_2 * 7.0 / 8.0;
+        let top = h + r * el.sin();
+        assert!(
+            m.vertices
+                .iter()
+                .any(|v| (v[2] - top).abs() < 1e-12 && (v[0] - r * el.cos()).abs() < 1e-12)
+        );
+        assert_eq!(
+            m.vertices.iter().map(|v| v[2]).fold(f64::MIN, f64::max),
+            h + r
+        );
     }
 }

@@ -23,9 +23,25 @@ pub(super) fn write(xml: &mut String, assets: &mut String, pool: ActorPool, rng:
         car_geoms(xml, &format!("vehicle_{i}"), colour, ACTOR_COLLISION);
         xml.push_str("    </body>\n");
     }
+    // People's capsules are drawn as meshes with MuJoCo's outline but a side of two stacks
+    // (MuJoCo's own capsule has 16: 1736 triangles against 952); they collide as capsules
+    // kept out of the cameras in geom group 3.
+    if pool.pedestrians > 0 {
+        for (name, radius, half_length) in [
+            ("pedestrian_legs", 0.13, 0.39),
+            ("pedestrian_torso", 0.19, 0.22),
+        ] {
+            assets.push_str(&TriMesh::capsule(radius, half_length, 28, 8, 2).to_mjcf_asset(name));
+            assets.push('\n');
+        }
+    }
     // Bicycle wheels are discs like the signal lamps.
     if pool.bicycles > 0 {
         assets.push_str(&TriMesh::cylinder(0.34, 0.02, 28, 1, 4).to_mjcf_asset("bicycle_wheel"));
+        assets.push('\n');
+        assets.push_str(
+            &TriMesh::capsule(0.18, RIDER_HALF_LENGTH_M, 28, 8, 2).to_mjcf_asset("bicycle_rider"),
+        );
         assets.push('\n');
     }
     for i in 0..pool.pedestrians {
@@ -33,8 +49,10 @@ pub(super) fn write(xml: &mut String, assets: &mut String, pool: ActorPool, rng:
         let _ = writeln!(
             *xml,
             r#"    <body name="pedestrian_{i}" mocap="true" pos="{} 10 {HIDDEN_Z_M}">
-      <geom name="pedestrian_{i}_legs" type="capsule" fromto="0 0 0.12 0 0 0.9" size="0.13" material="{clothes}" contype="2" conaffinity="0"/>
-      <geom name="pedestrian_{i}_torso" type="capsule" fromto="0 0 0.98 0 0 1.42" size="0.19" material="{clothes}" contype="2" conaffinity="0"/>
+      <geom name="pedestrian_{i}_legs" type="capsule" fromto="0 0 0.12 0 0 0.9" size="0.13" material="{clothes}" contype="2" conaffinity="0" group="3"/>
+      <geom name="pedestrian_{i}_torso" type="capsule" fromto="0 0 0.98 0 0 1.42" size="0.19" material="{clothes}" contype="2" conaffinity="0" group="3"/>
+      <geom name="pedestrian_{i}_legs_look" type="mesh" mesh="pedestrian_legs" pos="0 0 0.51" material="{clothes}" contype="0" conaffinity="0"/>
+      <geom name="pedestrian_{i}_torso_look" type="mesh" mesh="pedestrian_torso" pos="0 0 1.2" material="{clothes}" contype="0" conaffinity="0"/>
       <geom name="pedestrian_{i}_head" type="sphere" pos="0 0 1.63" size="0.11" material="skin" contype="2" conaffinity="0"/>
     </body>"#,
             i as f64 * 2.0
@@ -47,7 +65,8 @@ pub(super) fn write(xml: &mut String, assets: &mut String, pool: ActorPool, rng:
       <geom name="bicycle_{i}_frame" type="box" pos="0 0 0.6" size="0.75 0.06 0.25" material="bike_frame" contype="2" conaffinity="0"/>
       <geom name="bicycle_{i}_wheel_f" type="mesh" mesh="bicycle_wheel" pos="0.55 0 0.34" euler="1.5708 0 0" material="housing_black" contype="0" conaffinity="0"/>
       <geom name="bicycle_{i}_wheel_r" type="mesh" mesh="bicycle_wheel" pos="-0.55 0 0.34" euler="1.5708 0 0" material="housing_black" contype="0" conaffinity="0"/>
-      <geom name="bicycle_{i}_rider" type="capsule" fromto="-0.1 0 0.95 0.1 0 1.55" size="0.18" material="clothes_b" contype="2" conaffinity="0"/>
+      <geom name="bicycle_{i}_rider" type="capsule" fromto="-0.1 0 0.95 0.1 0 1.55" size="0.18" material="clothes_b" contype="2" conaffinity="0" group="3"/>
+      <geom name="bicycle_{i}_rider_look" type="mesh" mesh="bicycle_rider" pos="0 0 1.25" euler="0 {RIDER_LEAN_RAD:.5} 0" material="clothes_b" contype="0" conaffinity="0"/>
       <geom name="bicycle_{i}_head" type="sphere" pos="0.15 0 1.75" size="0.11" material="skin" contype="2" conaffinity="0"/>
     </body>"#,
             i as f64 * 3.0
@@ -63,6 +82,12 @@ pub(super) fn car_geoms(xml: &mut String, prefix: &str, colour: usize, collision
       <geom name="{prefix}_cabin" type="box" pos="-0.3 0 1.17" size="1.2 0.8 0.26" material="car_paint_{colour}" {collision}/>"#
     );
 }
+
+/// Half the length of a bicycle rider's capsule, from (−0.1, 0, 0.95) to (0.1, 0, 1.55).
+const RIDER_HALF_LENGTH_M: f64 = 0.316_227_766;
+
+/// The rider's lean forward: the angle of that capsule from the vertical, about +y.
+const RIDER_LEAN_RAD: f64 = 0.321_750_554;
 
 /// Collision bits of actors: they touch the ego (conaffinity 3) and nothing else.
 const ACTOR_COLLISION: &str = r#"contype="2" conaffinity="0""#;

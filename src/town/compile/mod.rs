@@ -122,7 +122,7 @@ pub fn compile(
     }
     // One stream of colours: the parked cars', then the pool's cars and clothes.
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_ca75);
-    scenery::write(&mut xml, scenery, &mut rng);
+    scenery::write(&mut xml, &mut assets, scenery, &mut rng);
     signals::traffic_lights(&mut xml, &mut assets, net);
     signals::stop_signs(&mut xml, &mut assets, net);
     actors::write(&mut xml, &mut assets, pool, &mut rng);

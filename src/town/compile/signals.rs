@@ -93,6 +93,10 @@ pub(super) fn stop_signs(xml: &mut String, assets: &mut String, net: &Network) {
         assets.push('\n');
         assets.push_str(&octagon(0.36).to_mjcf_asset("stop_octagon_red"));
         assets.push('\n');
+        // The pole is drawn as a mesh like the signal poles; it collides as a cylinder in
+        // geom group 3, out of the cameras.
+        assets.push_str(&TriMesh::cylinder(0.04, 1.1, 28, 4, 1).to_mjcf_asset("stop_sign_pole"));
+        assets.push('\n');
     }
     for (i, s) in net.stop_signs.iter().enumerate() {
         let n = &net.nodes[s.node];
@@ -108,7 +112,8 @@ pub(super) fn stop_signs(xml: &mut String, assets: &mut String, net: &Network) {
         let _ = writeln!(
             *xml,
             r#"    <body name="stop_sign_{i}" pos="{:.2} {:.2} 0" euler="0 0 {yaw:.4}">
-      <geom name="stop_sign_{i}_pole" type="cylinder" pos="0 0 1.1" size="0.04 1.1" material="metal_grey"/>
+      <geom name="stop_sign_{i}_pole" type="cylinder" pos="0 0 1.1" size="0.04 1.1" material="metal_grey" group="3"/>
+      <geom name="stop_sign_{i}_pole_look" type="mesh" mesh="stop_sign_pole" pos="0 0 1.1" material="metal_grey" contype="0" conaffinity="0"/>
       <geom name="stop_sign_{i}_back" type="mesh" mesh="stop_octagon_white" pos="0.05 0 2.25" euler="0 1.5708 0" material="sign_white" contype="0" conaffinity="0"/>
       <geom name="stop_sign_{i}_face" type="mesh" mesh="stop_octagon_red" pos="0.075 0 2.25" euler="0 1.5708 0" material="sign_red" contype="0" conaffinity="0"/>
     </body>"#,

@@ -1,0 +1,285 @@
+//! Protects the look meshes: tree trunks, stop-sign poles and people's capsules are drawn as
+//! meshes with MuJoCo's outline but few stacks along their straight sides, and collide as
+//! MuJoCo's own shapes kept out of the cameras (geom group 3). Drawn against a reference town
+//! where MuJoCo draws its own shapes instead (the look meshes taken out, the shapes put back
+//! in view), every object covers the same pixels within a pixel or two along its outline,
+//! on three towns, at poses facing trees, stop signs, pedestrians and cyclists, in daylight,
+//! at dusk and at night in the rain (the car's spot lights, fog), and the colours agree.
+
+use rco::kinds::ObjectClass;
+use rco::kinds::atmosphere::{Atmosphere, Daylight, Weather};
+use rco::render::{CameraFrame, CameraRenderer, ObjectTable, Passes, RenderConfig};
+use rco::sim::Simulation;
+use rco::sim::mjcf::MjcfSource;
+use rco::town::{ActorPool, LaneKind, Town};
+
+use mujoco_rs::prelude::*;
+
+/// The names of the geoms drawn as look meshes whose MuJoCo shape stays out of view.
+fn is_look_shape(name: &str) -> bool {
+    let people = ["_legs", "_torso", "_rider"];
+    (name.starts_with("tree_") && name.ends_with("_trunk"))
+        || (name.starts_with("stop_sign_") && name.ends_with("_pole"))
+        || ((name.starts_with("pedestrian_") || name.starts_with("bicycle_"))
+            && people.iter().any(|p| name.ends_with(p)))
+}
+
+/// The same town with MuJoCo drawing its own shapes: every look mesh of [`is_look_shape`]'s
+/// geoms removed and those geoms moved back to group 0.
+fn drawn_by_mujoco(source: &MjcfSource) -> MjcfSource {
+    let mut removed = 0;
+    let main_xml = source
+        .main_xml
+        .lines()
+        .filter_map(|line| {
+            let name = line
+                .split("name=\"")
+                .nth(1)
+                .and_then(|rest| rest.split('"').next())
+                .unwrap_or("");
+            if line.trim_start().starts_with("<geom") {
+                if let Some(shape) = name.strip_suffix("_look")
+                    && is_look_shape(shape)
+                {
+                    removed += 1;
+                    return None;
+                }
+                if is_look_shape(name) {
+                    return Some(line.replace(r#" group="3""#, ""));
+                }
+            }
+            Some(line.to_owned())
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(removed > 0, "no look meshes in {}", source.origin);
+    MjcfSource {
+        origin: format!("{} (MuJoCo's shapes)", source.origin),
+        main_xml,
+        includes: source.includes.clone(),
+    }
+}
+
+/// A pixel's object named as in both towns: a look mesh as the shape it stands for.
+fn object_name(table: &ObjectTable, id: i32) -> String {
+    usize::try_from(id)
+        .ok()
+        .and_then(|i| table.object(i))
+        .map_or_else(
+            || "sky".to_owned(),
+            |o| o.name.trim_end_matches("_look").to_owned(),
+        )
+}
+
+/// An ego pose (x, y, yaw).
+struct Pose {
+    ego: (f64, f64, f64),
+}
+
+/// Where people stand in the ego's frame: ahead, to the left (m), turned from its heading.
+const PEOPLE_AHEAD_LEFT: [(f64, f64, f64); 6] = [
+    (7.0, 1.5, 1.2),
+    (11.0, -3.0, 0.0),
+    (16.0, 3.5, 2.5),
+    (24.0, -1.0, -1.0),
+    (34.0, 4.0, 0.6),
+    (9.0, -5.5, 3.0),
+];
+
+const BICYCLES_AHEAD_LEFT: [(f64, f64, f64); 2] = [(13.0, -2.0, 0.2), (20.0, 2.5, 1.6)];
+
+/// Poses that look at the town's first stop sign (if any) and along two of its lanes.
+fn poses(sim: &Simulation, town: &Town) -> Vec<Pose> {
+    let model = sim.model();
+    let mut out = Vec::new();
+    if let Some(sign) = model.name_to_id(MjtObjBase::mjOBJ_BODY, "stop_sign_0") {
+        let p = model.body_pos()[sign];
+        let q = model.body_quat()[sign];
+        // The sign's +x faces its traffic: stand 14 m out along it, 3 m to the traffic's left.
+        let yaw_sign = 2.0 * q[3].atan2(q[0]);
+        let heading = yaw_sign + std::f64::consts::PI;
+        let (s, c) = heading.sin_cos();
+        out.push(Pose {
+            ego: (
+                p[0] + 14.0 * yaw_sign.cos() - 3.0 * s,
+                p[1] + 14.0 * yaw_sign.sin() + 3.0 * c,
+                heading,
+            ),
+        });
+    }
+    let driving =
+        town.network.lanes.iter().filter(|l| {
+            l.kind == LaneKind::Driving && l.turn.is_none() && l.path.length_m() > 40.0
+        });
+    for lane in driving.step_by(9).take(2) {
+        let (a, b) = (lane.path.point_at(5.0), lane.path.point_at(6.0));
+        out.push(Pose {
+            ego: (a[0], a[1], (b[1] - a[1]).atan2(b[0] - a[0])),
+        });
+    }
+    out
+}
+
+/// Places the ego and the people of `pose`, and brings the state up to date.
+fn stage(sim: &mut Simulation, pose: &Pose) {
+    let (x, y, yaw) = pose.ego;
+    sim.place_ego(x, y, yaw);
+    let (s, c) = yaw.sin_cos();
+    let at = |ahead: f64, left: f64| (x + ahead * c - left * s, y + ahead * s + left * c);
+    let model = sim.model().clone();
+    let mut place = |body: &str, (ahead, left, turn): (f64, f64, f64)| {
+        let id = model
+            .name_to_id(MjtObjBase::mjOBJ_BODY, body)
+            .expect("the actor exists");
+        let mocap = usize::try_from(model.body_mocapid()[id]).expect("a mocap body");
+        let (px, py) = at(ahead, left);
+        sim.set_mocap_pose(mocap, px, py, 0.0, yaw + turn);
+    };
+    for (i, spot) in PEOPLE_AHEAD_LEFT.iter().enumerate() {
+        place(&format!("pedestrian_{i}"), *spot);
+    }
+    for (i, spot) in BICYCLES_AHEAD_LEFT.iter().enumerate() {
+        place(&format!("bicycle_{i}"), *spot);
+    }
+    sim.data_mut().forward();
+}
+
+/// How two renderings of the same view differ.
+#[derive(Debug, Default)]
+struct Difference {
+    /// Pixels whose object differs.
+    object_pixels: usize,
+    /// The largest difference of one object's pixel count, and the object.
+    worst_object: (i64, String),
+    /// The object counts compared.
+    objects: usize,
+    /// Pixels whose depth differs by more than 1 cm.
+    depth_pixels: usize,
+    /// Pixels with a colour channel more than 24 levels apart.
+    colour_pixels: usize,
+    /// Mean absolute colour difference over all channels.
+    mean_colour: f64,
+}
+
+fn compare(
+    (a, a_table): (&CameraFrame, &ObjectTable),
+    (b, b_table): (&CameraFrame, &ObjectTable),
+) -> Difference {
+    let mut d = Difference::default();
+    let mut counts: std::collections::BTreeMap<String, (i64, i64)> = Default::default();
+    for (&ia, &ib) in a.segmentation.iter().zip(&b.segmentation) {
+        let (na, nb) = (object_name(a_table, ia), object_name(b_table, ib));
+        if na != nb {
+            d.object_pixels += 1;
+        }
+        counts.entry(na).or_default().0 += 1;
+        counts.entry(nb).or_default().1 += 1;
+    }
+    d.objects = counts.len();
+    for (name, (ca, cb)) in counts {
+        if (ca - cb).abs() > d.worst_object.0 {
+            d.worst_object = ((ca - cb).abs(), name);
+        }
+    }
+    d.depth_pixels = a
+        .depth_m
+        .iter()
+        .zip(&b.depth_m)
+        .filter(|(x, y)| (*x - *y).abs() > 0.01)
+        .count();
+    let mut total = 0u64;
+    for (pa, pb) in a.rgb.chunks_exact(3).zip(b.rgb.chunks_exact(3)) {
+        let diffs = [0, 1, 2].map(|k| pa[k].abs_diff(pb[k]));
+        total += diffs.iter().map(|&v| u64::from(v)).sum::<u64>();
+        if diffs.iter().any(|&v| v > 24) {
+            d.colour_pixels += 1;
+        }
+    }
+    d.mean_colour = total as f64 / a.rgb.len() as f64;
+    d
+}
+
+/// Pixels of each kind of look mesh's object in the reference images.
+#[derive(Debug, Default)]
+struct Seen {
+    people: usize,
+    stop_signs: usize,
+    trunks: usize,
+}
+
+#[test]
+fn look_meshes_cover_the_pixels_of_mujocos_own_shapes() {
+    let pool = ActorPool {
+        vehicles: 0,
+        pedestrians: PEOPLE_AHEAD_LEFT.len(),
+        bicycles: BICYCLES_AHEAD_LEFT.len(),
+    };
+    let lights = [
+        (Weather::Clear, Daylight::Noon),
+        (Weather::Cloudy, Daylight::Sunset),
+        (Weather::HardRain, Daylight::Night),
+    ];
+    let config = RenderConfig::default();
+    let mut views = 0;
+    let mut seen = Seen::default();
+    for (ti, town_name) in ["arterial", "suburb", "hillside"].into_iter().enumerate() {
+        let town = Town::load(town_name).expect("a built-in town");
+        let (weather, daylight) = lights[ti % lights.len()];
+        let atmosphere = Atmosphere::new(weather, daylight);
+        let looks = town.compile(&atmosphere, pool, 1);
+        let shapes = drawn_by_mujoco(&looks);
+        let mut sims = [&looks, &shapes]
+            .map(|s| Simulation::new(s.load().expect("loads"), atmosphere.road_mu).expect("binds"));
+        let mut renderers = sims
+            .each_ref()
+            .map(|s| CameraRenderer::new(s.model(), config).expect("EGL context"));
+        for pose in poses(&sims[0], &town) {
+            let mut frames = Vec::new();
+            for (sim, renderer) in sims.iter_mut().zip(&mut renderers) {
+                stage(sim, &pose);
+                let cams = sim.ego().cameras;
+                frames.push(cams.map(|c| {
+                    renderer
+                        .render(sim.data_mut(), c, Passes::ALL)
+                        .expect("renders")
+                }));
+            }
+            for (cam, (look, shape)) in frames[0].iter().zip(&frames[1]).enumerate() {
+                let table = renderers[1].objects();
+                for &id in &shape.segmentation {
+                    match table.class_of_pixel(id) {
+                        ObjectClass::Pedestrian | ObjectClass::Bicycle => seen.people += 1,
+                        ObjectClass::StopSign => seen.stop_signs += 1,
+                        _ if object_name(table, id).ends_with("_trunk") => seen.trunks += 1,
+                        _ => {}
+                    }
+                }
+                let d = compare((look, renderers[0].objects()), (shape, table));
+                eprintln!(
+                    "{town_name} {weather:?} {daylight:?} {:?} camera {cam}: {d:?}",
+                    pose.ego
+                );
+                views += 1;
+                // The outlines are the same lines, but a side cut into fewer pieces is
+                // rasterised from other vertices, whose rounding to the sub-pixel grid may
+                // move a pixel on an edge to the neighbour (measured: at most 1 pixel of
+                // 76,800); and per-vertex lighting is interpolated over longer triangles
+                // (measured: at most 13 pixels with a channel > 24 levels apart, mean
+                // difference at most 0.05 levels, at night under the car's spot lights).
+                let at = format!("{town_name} {:?} camera {cam}: {d:?}", pose.ego);
+                assert!(d.object_pixels <= 8, "{at}");
+                assert!(d.worst_object.0 <= 4, "{at}");
+                assert!(d.depth_pixels <= 8, "{at}");
+                assert!(d.mean_colour < 0.2, "{at}");
+                assert!(d.colour_pixels <= 40, "{at}");
+            }
+        }
+    }
+    assert!(views >= 27, "{views} views compared");
+    // The comparison covered each kind of look mesh.
+    eprintln!("{seen:?}");
+    assert!(
+        seen.people > 5_000 && seen.stop_signs > 200 && seen.trunks > 1_000,
+        "{seen:?}"
+    );
+}
