@@ -15,44 +15,60 @@ use rco::town::{ActorPool, LaneKind, Town};
 
 use mujoco_rs::prelude::*;
 
-/// The names of the geoms drawn as look meshes whose MuJoCo shape stays out of view.
-fn is_look_shape(name: &str) -> bool {
+/// The meshes drawn in the place of MuJoCo's shapes.
+const LOOK_MESHES: [&str; 5] = [
+    "tree_trunk",
+    "stop_sign_pole",
+    "pedestrian_legs",
+    "pedestrian_torso",
+    "bicycle_rider",
+];
+
+/// The names of the MuJoCo shapes those meshes stand for, kept out of view.
+fn is_hidden_shape(name: &str) -> bool {
     let people = ["_legs", "_torso", "_rider"];
-    (name.starts_with("tree_") && name.ends_with("_trunk"))
+    (name.starts_with("tree_") && name.ends_with("_trunk_collision"))
         || (name.starts_with("stop_sign_") && name.ends_with("_pole"))
         || ((name.starts_with("pedestrian_") || name.starts_with("bicycle_"))
             && people.iter().any(|p| name.ends_with(p)))
 }
 
-/// The same town with MuJoCo drawing its own shapes: every look mesh of [`is_look_shape`]'s
-/// geoms removed and those geoms moved back to group 0.
+/// The same town with MuJoCo drawing its own shapes: the look meshes taken out and the
+/// shapes they stand for moved back to group 0.
 fn drawn_by_mujoco(source: &MjcfSource) -> MjcfSource {
-    let mut removed = 0;
+    let (mut removed, mut shown) = (0, 0);
     let main_xml = source
         .main_xml
         .lines()
         .filter_map(|line| {
+            if !line.trim_start().starts_with("<geom") {
+                return Some(line.to_owned());
+            }
+            if LOOK_MESHES
+                .iter()
+                .any(|m| line.contains(&format!(r#"mesh="{m}""#)))
+            {
+                removed += 1;
+                return None;
+            }
             let name = line
                 .split("name=\"")
                 .nth(1)
                 .and_then(|rest| rest.split('"').next())
                 .unwrap_or("");
-            if line.trim_start().starts_with("<geom") {
-                if let Some(shape) = name.strip_suffix("_look")
-                    && is_look_shape(shape)
-                {
-                    removed += 1;
-                    return None;
-                }
-                if is_look_shape(name) {
-                    return Some(line.replace(r#" group="3""#, ""));
-                }
+            if is_hidden_shape(name) && line.contains(r#" group="3""#) {
+                shown += 1;
+                return Some(line.replace(r#" group="3""#, ""));
             }
             Some(line.to_owned())
         })
         .collect::<Vec<_>>()
         .join("\n");
-    assert!(removed > 0, "no look meshes in {}", source.origin);
+    assert!(
+        removed > 0 && removed == shown,
+        "{removed} meshes, {shown} shapes in {}",
+        source.origin
+    );
     MjcfSource {
         origin: format!("{} (MuJoCo's shapes)", source.origin),
         main_xml,
@@ -60,14 +76,14 @@ fn drawn_by_mujoco(source: &MjcfSource) -> MjcfSource {
     }
 }
 
-/// A pixel's object named as in both towns: a look mesh as the shape it stands for.
+/// A pixel's object named as in both towns: a tree trunk's shape as its look mesh.
 fn object_name(table: &ObjectTable, id: i32) -> String {
     usize::try_from(id)
         .ok()
         .and_then(|i| table.object(i))
         .map_or_else(
             || "sky".to_owned(),
-            |o| o.name.trim_end_matches("_look").to_owned(),
+            |o| o.name.trim_end_matches("_collision").to_owned(),
         )
 }
 

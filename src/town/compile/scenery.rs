@@ -35,8 +35,8 @@ pub(super) fn write(
     }
     // A trunk is drawn as a mesh with MuJoCo's 28-slice outline and four stacks, like the
     // signal poles (MuJoCo's own cylinder has 16 stacks and 16 cap rings: 1736 triangles
-    // against 280), and collides as a cylinder kept out of the cameras in geom group 3 (it keeps
-    // the name `tree_{i}_trunk` that collisions report; segmentation sees `tree_{i}_trunk_look`).
+    // against 280), and collides as a cylinder kept out of the cameras in geom group 3. The drawn
+    // geom keeps the name `tree_{i}_trunk` that segmentation reports.
     if !scenery.trees.is_empty() {
         assets.push_str(&TriMesh::cylinder(0.18, 1.6, 28, 4, 1).to_mjcf_asset("tree_trunk"));
         assets.push('\n');
@@ -44,8 +44,8 @@ pub(super) fn write(
     for (i, t) in scenery.trees.iter().enumerate() {
         let _ = writeln!(
             *xml,
-            r#"    <geom name="tree_{i}_trunk" type="cylinder" pos="{:.2} {:.2} 1.6" size="0.18 1.6" material="bark" group="3"/>
-    <geom name="tree_{i}_trunk_look" type="mesh" mesh="tree_trunk" pos="{:.2} {:.2} 1.6" material="bark" contype="0" conaffinity="0"/>
+            r#"    <geom name="tree_{i}_trunk_collision" type="cylinder" pos="{:.2} {:.2} 1.6" size="0.18 1.6" material="bark" group="3"/>
+    <geom name="tree_{i}_trunk" type="mesh" mesh="tree_trunk" pos="{:.2} {:.2} 1.6" material="bark" contype="0" conaffinity="0"/>
     <geom name="tree_{i}_crown" type="ellipsoid" pos="{:.2} {:.2} 4.4" size="1.9 1.9 1.6" material="leaves" contype="0" conaffinity="0"/>"#,
             t[0], t[1], t[0], t[1], t[0], t[1]
         );
