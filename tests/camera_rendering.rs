@@ -63,6 +63,19 @@ fn front_camera_sees_the_pedestrian_right_of_centre_at_its_depth() {
         "median pedestrian depth {median} m"
     );
 
+    // The draw set up the test track's pedestrian as MuJoCo tessellates it: two capsules of
+    // 1736 triangles and a sphere of 840 (28 slices, 16 stacks).
+    let drawn = renderer.last_triangles();
+    assert_eq!(
+        drawn.of(ObjectClass::Pedestrian),
+        2 * 1736 + 840,
+        "{drawn:?}"
+    );
+    assert!(
+        drawn.total() > drawn.of(ObjectClass::Pedestrian),
+        "{drawn:?}"
+    );
+
     let visible = visible_objects(&frame.segmentation, table);
     let classes: Vec<ObjectClass> = visible.iter().map(|v| v.class).collect();
     for class in [

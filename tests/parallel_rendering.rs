@@ -57,8 +57,18 @@ fn cameras_drawn_at_once_give_the_sequential_images_bit_for_bit() {
                     .expect("renders")
             })
             .collect();
+        let mut alone_triangles = rco::render::ClassTriangles::default();
+        for &c in &cams {
+            sequential
+                .render(world.sim.data_mut(), c, Passes::ALL)
+                .expect("renders");
+            alone_triangles.add(&sequential.last_triangles());
+        }
         for renderer in [&mut three, &mut two] {
             let frames = renderer.render(world.sim.data_mut(), &cams, Passes::ALL);
+            // The same scenes: the same triangles, summed over the cameras.
+            assert_eq!(renderer.last_triangles(), alone_triangles);
+            assert!(alone_triangles.total() > 0);
             assert_eq!(frames.len(), 3);
             for (ci, (frame, reference)) in frames.into_iter().zip(&alone).enumerate() {
                 let frame = frame.expect("renders");

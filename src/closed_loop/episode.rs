@@ -291,6 +291,8 @@ impl Episode {
             .collect();
         let ids: Vec<usize> = rendered.iter().map(|&(_, cam)| cam).collect();
         let frames = r.render(world.sim.data_mut(), &ids, Passes::PERCEPTION);
+        self.timing.triangles.add(&r.last_triangles());
+        self.timing.camera_draws += ids.len() as u64;
         for (&(ci, cam), frame) in rendered.iter().zip(frames) {
             let world_from_camera =
                 Pinhole::world_from_camera(world.sim.data(), cam, config.width, config.height);

@@ -16,6 +16,7 @@ use crate::metrics::monitor::{EndReason, InfractionMonitor};
 use crate::metrics::results::RouteRecord;
 use crate::metrics::{Exclusion, Infraction, ScoringRules, route_completion, score_route};
 use crate::rco::{Rco, RcoStats, ReasonerLedger, TickTrace};
+use crate::render::ClassTriangles;
 use crate::stage::scenario::ScenarioEvent;
 use crate::stage::town_world::TownWorld;
 use crate::traffic::{ContactRemoval, StuckRemoval};
@@ -182,6 +183,10 @@ pub struct LoopTiming {
     pub record_s: f64,
     /// Physics steps.
     pub steps: u64,
+    /// Cameras drawn for perception (a camera in one perception frame is one draw).
+    pub camera_draws: u64,
+    /// The triangles those draws set up, each pass, summed, by class.
+    pub triangles: ClassTriangles,
 }
 
 /// What a finished episode hands to the scoring tail.
@@ -348,6 +353,7 @@ pub fn bench_report(result: &RunResult, config: &RunConfig) -> serde_json::Value
         "real_time_ratio": result.game_time_s / wall,
         "ticks_per_s": t.steps as f64 / wall,
         "perception_frames_per_s": result.perception_frames as f64 / wall,
+        "triangles_per_camera_draw": t.triangles.per(t.camera_draws),
         "share": {
             "cameras_and_perception": t.cameras_s / total.max(1e-9),
             "agent": t.agent_s / total.max(1e-9),

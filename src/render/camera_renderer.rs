@@ -17,6 +17,7 @@ use super::gl_target::{self, GlTarget};
 use super::objects::ObjectTable;
 use super::preset::RenderConfig;
 use super::scene_view::SceneView;
+use super::triangles::{ClassTriangles, TriangleTable};
 
 pub use super::frame::{CameraFrame, Passes};
 
@@ -26,6 +27,8 @@ pub struct CameraRenderer {
     target: GlTarget,
     config: RenderConfig,
     objects: ObjectTable,
+    triangles: TriangleTable,
+    last_triangles: ClassTriangles,
 }
 
 impl std::fmt::Debug for CameraRenderer {
@@ -47,11 +50,14 @@ impl CameraRenderer {
         gl_target::check_resolution(config)?;
         let render_model = gl_target::render_model(model, config);
         let target = GlTarget::new(&render_model, config)?;
+        let objects = ObjectTable::new(model);
         Ok(Self {
             view: SceneView::new(&render_model, config, gl_target::wants_fog(model)),
             target,
             config,
-            objects: ObjectTable::new(model),
+            triangles: TriangleTable::new(&render_model, &objects),
+            objects,
+            last_triangles: ClassTriangles::default(),
         })
     }
 
@@ -83,6 +89,12 @@ impl CameraRenderer {
         &self.objects
     }
 
+    /// The triangles the last render set up in each pass, by class (see
+    /// [`triangles`](super::triangles)).
+    pub fn last_triangles(&self) -> ClassTriangles {
+        self.last_triangles
+    }
+
     /// The EGL device in use.
     pub fn device(&self) -> &str {
         self.target.device()
@@ -104,6 +116,7 @@ impl CameraRenderer {
         passes: Passes,
     ) -> Result<CameraFrame, RenderError> {
         self.view.update(data, camera_id)?;
+        self.last_triangles = self.triangles.count(self.view.geoms());
         self.target.draw(&mut self.view, &self.objects, passes)
     }
 }

@@ -14,12 +14,14 @@ pub mod parallel;
 pub mod pinhole;
 pub mod preset;
 mod scene_view;
+pub mod triangles;
 
 pub use camera_renderer::{CameraFrame, CameraRenderer, Passes};
 pub use objects::{ObjectInfo, ObjectTable, VisibleObject, visible_objects};
 pub use parallel::ParallelRenderer;
 pub use pinhole::Pinhole;
 pub use preset::{RenderConfig, RenderPreset, Tessellation};
+pub use triangles::ClassTriangles;
 
 /// Rendering errors.
 #[derive(Debug, thiserror::Error)]

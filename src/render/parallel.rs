@@ -24,6 +24,7 @@ use super::gl_target::{self, GlTarget};
 use super::objects::ObjectTable;
 use super::preset::RenderConfig;
 use super::scene_view::SceneView;
+use super::triangles::{ClassTriangles, TriangleTable};
 
 /// A draw handed to a camera's thread, and what comes back.
 struct Job {
@@ -51,6 +52,8 @@ pub struct ParallelRenderer {
     config: RenderConfig,
     objects: Arc<ObjectTable>,
     device: String,
+    triangles: TriangleTable,
+    last_triangles: ClassTriangles,
 }
 
 impl std::fmt::Debug for ParallelRenderer {
@@ -96,6 +99,8 @@ impl ParallelRenderer {
             config,
             objects: Arc::clone(&objects),
             device: String::new(),
+            triangles: TriangleTable::new(&render_model, &objects),
+            last_triangles: ClassTriangles::default(),
         };
         for index in 0..lanes.max(1) {
             let view = SceneView::new(&render_model, config, fog);
@@ -122,6 +127,12 @@ impl ParallelRenderer {
         &self.device
     }
 
+    /// The triangles the last render set up in each pass, summed over its cameras, by class
+    /// (see [`triangles`](super::triangles)).
+    pub fn last_triangles(&self) -> ClassTriangles {
+        self.last_triangles
+    }
+
     /// How many cameras are drawn at once.
     pub fn lanes(&self) -> usize {
         self.lanes.len()
@@ -140,13 +151,18 @@ impl ParallelRenderer {
         passes: Passes,
     ) -> Vec<Result<CameraFrame, RenderError>> {
         let mut out = Vec::with_capacity(cameras.len());
+        self.last_triangles = ClassTriangles::default();
         for batch in cameras.chunks(self.lanes.len()) {
             // Scenes are updated here, one after another; their draws run at once.
             let sent: Vec<Result<(), RenderError>> = self
                 .lanes
                 .iter_mut()
                 .zip(batch)
-                .map(|(lane, &camera)| lane.send(data, camera, passes))
+                .map(|(lane, &camera)| {
+                    let drawn = lane.send(data, camera, passes, &self.triangles)?;
+                    self.last_triangles.add(&drawn);
+                    Ok(())
+                })
                 .collect();
             for (lane, sent) in self.lanes.iter_mut().zip(sent) {
                 out.push(sent.and_then(|()| lane.receive()));
@@ -157,20 +173,24 @@ impl ParallelRenderer {
 }
 
 impl Lane {
-    /// Updates this lane's scene for `camera` and hands it to the lane's thread.
+    /// Updates this lane's scene for `camera` and hands it to the lane's thread; returns the
+    /// triangles the scene holds.
     fn send<M: ModelType>(
         &mut self,
         data: &mut MjData<M>,
         camera: usize,
         passes: Passes,
-    ) -> Result<(), RenderError> {
+        triangles: &TriangleTable,
+    ) -> Result<ClassTriangles, RenderError> {
         let mut view = self.view.take().ok_or_else(stopped)?;
         if let Err(e) = view.update(data, camera) {
             self.view = Some(view);
             return Err(e);
         }
+        let drawn = triangles.count(view.geoms());
         let jobs = self.jobs.as_ref().ok_or_else(stopped)?;
-        jobs.send(Job { view, passes }).map_err(|_| stopped())
+        jobs.send(Job { view, passes }).map_err(|_| stopped())?;
+        Ok(drawn)
     }
 
     /// Waits for the lane's thread to finish its draw, and takes the scene back.
