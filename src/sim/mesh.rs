@@ -185,13 +185,16 @@ impl TriMesh {
     /// default), so its silhouette is the same as the built-in capsule's; but with only
     /// `side_stacks` along the straight side, where MuJoCo draws its full 16. Vertex 0 is on
     /// +x and the end caps' rings stand at the same elevations as MuJoCo's, with a fan to each
-    /// pole; normals are the sphere's and the side's.
+    /// pole; normals are the sphere's and the side's. Without `top_cap` the upper end is left
+    /// open, for a capsule whose top lies inside another shape (a pedestrian's legs inside the
+    /// torso), where it is never seen.
     pub fn capsule(
         radius: f64,
         half_length: f64,
         slices: u32,
         cap_stacks: u32,
         side_stacks: u32,
+        top_cap: bool,
     ) -> Self {
         let (slices, cap_stacks) = (slices.max(3), cap_stacks.max(1));
         let mut m = Self::new();
@@ -216,7 +219,8 @@ impl TriMesh {
         }
         // The end caps: rings at elevations π/2 · i / cap_stacks for i < cap_stacks, then
         // the pole.
-        for sign in [1.0_f64, -1.0] {
+        let signs: &[f64] = if top_cap { &[1.0, -1.0] } else { &[-1.0] };
+        for &sign in signs {
             let first = m.vertices.len() as u32;
             for i in 0..cap_stacks {
                 let el = sign * std::f64::consts::FRAC_PI_2 * f64::from(i) / f64::from(cap_stacks);
@@ -325,7 +329,7 @@ mod tests {
     #[test]
     fn a_capsule_is_closed_outward_with_mujocos_outline() {
         let (r, h) = (0.2, 0.5);
-        let m = TriMesh::capsule(r, h, 28, 8, 2);
+        let m = TriMesh::capsule(r, h, 28, 8, 2, true);
         assert_eq!(m.normals.len(), m.vertices.len());
         // Side 28 × 2 × 2; each cap 7 rows of 28 quads and a fan of 28.
         assert_eq!(m.triangle_count(), 28 * 2 * 2 + 2 * (7 * 28 * 2 + 28));
@@ -357,6 +361,13 @@ mod tests {
         assert_eq!(
             m.vertices.iter().map(|v| v[2]).fold(f64::MIN, f64::max),
             h + r
+        );
+        // Open at the top: one cap fewer, nothing above the side.
+        let open = TriMesh::capsule(r, h, 28, 8, 2, false);
+        assert_eq!(open.triangle_count(), 28 * 2 * 2 + 7 * 28 * 2 + 28);
+        assert_eq!(
+            open.vertices.iter().map(|v| v[2]).fold(f64::MIN, f64::max),
+            h
         );
     }
 }

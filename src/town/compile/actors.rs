@@ -25,13 +25,16 @@ pub(super) fn write(xml: &mut String, assets: &mut String, pool: ActorPool, rng:
     }
     // People's capsules are drawn as meshes with MuJoCo's outline but a side of two stacks
     // (MuJoCo's own capsule has 16: 1736 triangles against 952); they collide as capsules
-    // kept out of the cameras in geom group 3.
+    // kept out of the cameras in geom group 3. The legs' top cap (up to z 1.03) lies wholly
+    // inside the torso (from z 0.79, radius 0.19: the cap's farthest point is 0.153 from the
+    // torso's axis), so it is left out (420 triangles).
     if pool.pedestrians > 0 {
-        for (name, radius, half_length) in [
-            ("pedestrian_legs", 0.13, 0.39),
-            ("pedestrian_torso", 0.19, 0.22),
+        for (name, radius, half_length, top_cap) in [
+            ("pedestrian_legs", 0.13, 0.39, false),
+            ("pedestrian_torso", 0.19, 0.22, true),
         ] {
-            assets.push_str(&TriMesh::capsule(radius, half_length, 28, 8, 2).to_mjcf_asset(name));
+            let mesh = TriMesh::capsule(radius, half_length, 28, 8, 2, top_cap);
+            assets.push_str(&mesh.to_mjcf_asset(name));
             assets.push('\n');
         }
     }
@@ -40,7 +43,8 @@ pub(super) fn write(xml: &mut String, assets: &mut String, pool: ActorPool, rng:
         assets.push_str(&TriMesh::cylinder(0.34, 0.02, 28, 1, 4).to_mjcf_asset("bicycle_wheel"));
         assets.push('\n');
         assets.push_str(
-            &TriMesh::capsule(0.18, RIDER_HALF_LENGTH_M, 28, 8, 2).to_mjcf_asset("bicycle_rider"),
+            &TriMesh::capsule(0.18, RIDER_HALF_LENGTH_M, 28, 8, 2, true)
+                .to_mjcf_asset("bicycle_rider"),
         );
         assets.push('\n');
     }
