@@ -4,15 +4,20 @@
 //!
 //! The context is `!Send`: it and every MuJoCo rendering object made while it is current
 //! live on one thread. Renderers on many threads at once (the test harness's threads, a
-//! suite's workers, a dataset build) share one EGL display, opened on first use and kept for
-//! the life of the process, and make and free their contexts one at a time
-//! (`one_at_a_time`); only drawing runs in parallel. Opening and closing contexts on
-//! several threads at once against one display crashed Mesa's software driver (a SIGSEGV in
-//! `swrast_dri.so`) once in a few hundred episodes.
+//! suite's workers, a dataset build, the cameras drawn at once) share one EGL display,
+//! opened on first use and kept for the life of the process. They make and free their
+//! contexts one at a time and never while another thread draws (`one_at_a_time`, the
+//! exclusive side of one lock), draw in parallel with each other (`drawing`, its shared
+//! side), and read their pixels back one at a time (`reading_back`). Opening and closing
+//! contexts on several threads at once against one display crashed Mesa's software driver (a
+//! SIGSEGV in `swrast_dri.so`) once in a few hundred episodes; with several contexts reading
+//! back at once it crashed inside `mjr_readPixels` in two of four runs of
+//! `tests/rco_closed_loop.rs` (four episodes of three cameras each), and still in one of
+//! eight with only the making and freeing kept apart from the draws.
 
 use std::mem::ManuallyDrop;
 use std::num::NonZeroU32;
-use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::sync::{Mutex, MutexGuard, OnceLock, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 use glutin::api::egl::config::Config;
 use glutin::api::egl::context::PossiblyCurrentContext;
@@ -26,13 +31,31 @@ use glutin::surface::{PbufferSurface, SurfaceAttributesBuilder};
 
 use super::RenderError;
 
+/// Contexts' lives (exclusive) against their draws (shared).
+static LIFECYCLE: RwLock<()> = RwLock::new(());
+
 /// Held while a GL context, or MuJoCo's objects in one, are made or freed: one thread at a
-/// time in the whole process.
-pub(super) fn one_at_a_time() -> MutexGuard<'static, ()> {
-    static LIFECYCLE: Mutex<()> = Mutex::new(());
+/// time in the whole process, and no thread drawing.
+pub(super) fn one_at_a_time() -> RwLockWriteGuard<'static, ()> {
     // A panic while held poisons nothing that the lock protects (it guards no data).
     LIFECYCLE
+        .write()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Held while a context reads its pixels back: one thread at a time in the whole process.
+pub(super) fn reading_back() -> MutexGuard<'static, ()> {
+    static READ_BACK: Mutex<()> = Mutex::new(());
+    READ_BACK
         .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Held while a context draws and reads back: any number of threads at once, but never while
+/// a context is made or freed.
+pub(super) fn drawing() -> RwLockReadGuard<'static, ()> {
+    LIFECYCLE
+        .read()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 

@@ -130,6 +130,7 @@ impl GlTarget {
         objects: &ObjectTable,
         passes: Passes,
     ) -> Result<CameraFrame, RenderError> {
+        let _drawing = egl_context::drawing();
         self.gl.make_current()?;
         let (w, h) = (self.config.width as usize, self.config.height as usize);
         let viewport = MjrRectangle::new(0, 0, w as i32, h as i32);
@@ -142,6 +143,7 @@ impl GlTarget {
         if passes.rgb || passes.depth {
             view.set_segmentation(false);
             view.scene_mut().render(&viewport, &self.context);
+            let read_back = egl_context::reading_back();
             self.context
                 .read_pixels(
                     passes.rgb.then_some(self.raw_rgb.as_mut_slice()),
@@ -151,6 +153,7 @@ impl GlTarget {
                 .map_err(|e| RenderError::Context {
                     detail: e.to_string(),
                 })?;
+            drop(read_back);
             if passes.rgb {
                 frame.rgb = flip_rows(&self.raw_rgb, w * 3, h);
             }
@@ -168,12 +171,14 @@ impl GlTarget {
         if passes.segmentation {
             view.set_segmentation(true);
             view.scene_mut().render(&viewport, &self.context);
+            let read_back = egl_context::reading_back();
             let read = self
                 .context
                 .read_pixels(Some(self.raw_rgb.as_mut_slice()), None, &viewport)
                 .map_err(|e| RenderError::Context {
                     detail: e.to_string(),
                 });
+            drop(read_back);
             view.set_segmentation(false);
             read?;
             let geoms = view.geoms();
