@@ -13,7 +13,8 @@
 //! SIGSEGV in `swrast_dri.so`) once in a few hundred episodes; with several contexts reading
 //! back at once it crashed inside `mjr_readPixels` in two of four runs of
 //! `tests/rco_closed_loop.rs` (four episodes of three cameras each), and still in one of
-//! eight with only the making and freeing kept apart from the draws.
+//! eight with only the making and freeing kept apart from the draws; with the read-backs one
+//! at a time as well, in none of ten.
 
 use std::mem::ManuallyDrop;
 use std::num::NonZeroU32;
