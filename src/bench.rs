@@ -80,6 +80,7 @@ pub fn run(
                     width,
                     height,
                     preset,
+                    lod: None,
                 },
             )?;
             device = renderer.device().to_owned();

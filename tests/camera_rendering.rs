@@ -129,6 +129,7 @@ fn quality_preset_and_other_resolutions_render() {
         width: 160,
         height: 120,
         preset: RenderPreset::Quality,
+        lod: None,
     };
     let mut renderer = CameraRenderer::new(sim.model(), config).expect("EGL context");
     let front = sim.ego().cameras[1];
@@ -156,6 +157,7 @@ fn bad_requests_are_errors() {
         width: 0,
         height: 240,
         preset: RenderPreset::Fast,
+        lod: None,
     };
     assert!(matches!(
         CameraRenderer::new(sim.model(), zero),
@@ -183,6 +185,7 @@ fn renderers_on_many_threads_at_once_agree_and_do_not_crash() {
         width: 96,
         height: 72,
         preset: RenderPreset::Fast,
+        lod: None,
     };
     let alone = {
         let mut sim = sim_before_pedestrian();

@@ -115,6 +115,18 @@ fn ids_and_hashes_are_stable_and_follow_the_settings() {
             assert_eq!(x.hash, y.hash, "{}", x.id);
         }
     }
+    // Levels of detail change what the cameras draw: every hash, and each episode's run.
+    let coarse = suite::expand(
+        &Suite::parse(&format!("{TINY}\n[run]\nlod_px = 0.5\n"), "tiny.toml", None)
+            .expect("parses"),
+    )
+    .expect("expands");
+    for (x, y) in a.iter().zip(&coarse) {
+        assert_ne!(x.hash, y.hash, "{}", x.id);
+        let lod = y.run_config().expect("a run").render.lod;
+        assert_eq!(lod.map(|b| b.px()), Some(0.5), "{}", y.id);
+        assert_eq!(x.run_config().expect("a run").render.lod, None);
+    }
 }
 
 #[test]
@@ -152,6 +164,8 @@ fn bad_files_are_errors_naming_the_key() {
     )
     .expect_err("an unknown route");
     assert!(route.to_string().contains("nowhere_9"), "{route}");
+    let lod = error_of(&format!("{TINY}\n[run]\nlod_px = 0.0\n"));
+    assert!(lod.contains("run.lod_px"), "{lod}");
     let unknown_suite = Suite::load("tabel1").expect_err("no such suite");
     assert!(
         unknown_suite.to_string().contains("table1"),

@@ -1,6 +1,6 @@
-//! The cameras' flags (`--width`, `--height`, `--preset`).
+//! The cameras' flags (`--width`, `--height`, `--preset`, `--lod-px`).
 
-use crate::render::{RenderConfig, RenderPreset};
+use crate::render::{LodBudget, RenderConfig, RenderPreset};
 
 /// The cameras' image size and render preset.
 #[derive(clap::Args, Debug, Clone)]
@@ -14,6 +14,12 @@ pub struct RenderArgs {
     /// Render preset.
     #[arg(long, value_enum, default_value_t = RenderPreset::Fast)]
     pub preset: RenderPreset,
+    /// Levels of detail: draw far people and tree crowns with coarse meshes (14 slices
+    /// instead of 28) where that moves their outline by at most this many pixels (more
+    /// than 0, at most 8). Off by default: the images then change along far outlines, and
+    /// so may an episode's path (docs/closed-loop.md, *Levels of detail*).
+    #[arg(long, value_name = "PX")]
+    pub lod_px: Option<LodBudget>,
 }
 
 impl RenderArgs {
@@ -23,6 +29,7 @@ impl RenderArgs {
             width: self.width,
             height: self.height,
             preset: self.preset,
+            lod: self.lod_px,
         }
     }
 }

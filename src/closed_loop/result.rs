@@ -16,7 +16,7 @@ use crate::metrics::monitor::{EndReason, InfractionMonitor};
 use crate::metrics::results::RouteRecord;
 use crate::metrics::{Exclusion, Infraction, ScoringRules, route_completion, score_route};
 use crate::rco::{Rco, RcoStats, ReasonerLedger, TickTrace};
-use crate::render::ClassTriangles;
+use crate::render::{ClassTriangles, LodBudget};
 use crate::stage::scenario::ScenarioEvent;
 use crate::stage::town_world::TownWorld;
 use crate::traffic::{ContactRemoval, StuckRemoval};
@@ -129,6 +129,10 @@ pub struct RunResult {
     /// What the map told the agents and LLM-RCO about junctions: `none` (the paper's setting)
     /// or `junction_control`.
     pub map_priors: &'static str,
+    /// Levels of detail: the outline budget (px) within which far meshes were drawn as their
+    /// coarse twins (`--lod-px`); absent when off.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lod_px: Option<f32>,
     /// Whether game time ended the route: `none` (unlimited) or `leaderboard`.
     pub route_timeout: &'static str,
     /// The leaderboard record.
@@ -329,6 +333,7 @@ pub(super) fn score(
             "game"
         },
         map_priors: config.map_priors.key(),
+        lod_px: config.render.lod.map(LodBudget::px),
         route_timeout: config.route_timeout.key(),
         rco: rco.map(|r| RcoReport::of(r, progress_m)),
         record: Some(record),
@@ -348,6 +353,7 @@ pub fn bench_report(result: &RunResult, config: &RunConfig) -> serde_json::Value
         "render_threads": config.render_lanes(),
         "width": config.render.width,
         "height": config.render.height,
+        "lod_px": config.render.lod.map(LodBudget::px),
         "game_time_s": result.game_time_s,
         "wall_time_s": result.wall_time_s,
         "real_time_ratio": result.game_time_s / wall,

@@ -95,6 +95,12 @@ impl CameraRenderer {
         self.last_triangles
     }
 
+    /// How many geoms the last render drew as their coarse twins (levels of detail,
+    /// [`RenderConfig::lod`]).
+    pub fn last_coarsened(&self) -> usize {
+        self.view.coarsened()
+    }
+
     /// The EGL device in use.
     pub fn device(&self) -> &str {
         self.target.device()

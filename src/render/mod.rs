@@ -9,6 +9,7 @@ pub mod frame;
 pub mod frustum;
 mod gl_target;
 pub mod image_files;
+mod lod;
 pub mod objects;
 pub mod parallel;
 pub mod pinhole;
@@ -20,7 +21,7 @@ pub use camera_renderer::{CameraFrame, CameraRenderer, Passes};
 pub use objects::{ObjectInfo, ObjectTable, VisibleObject, visible_objects};
 pub use parallel::ParallelRenderer;
 pub use pinhole::Pinhole;
-pub use preset::{RenderConfig, RenderPreset, Tessellation};
+pub use preset::{LodBudget, RenderConfig, RenderPreset, Tessellation};
 pub use triangles::ClassTriangles;
 
 /// Rendering errors.

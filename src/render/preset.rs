@@ -78,7 +78,7 @@ impl RenderPreset {
     }
 }
 
-/// Image size and preset of every camera.
+/// Image size, preset and levels of detail of every camera.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RenderConfig {
     /// Width (px).
@@ -87,6 +87,68 @@ pub struct RenderConfig {
     pub height: u32,
     /// Preset.
     pub preset: RenderPreset,
+    /// Draw far meshes with coarse twins (people, tree crowns) as those, within this budget
+    /// (`render::lod`); `None` (the default) draws every mesh as it is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lod: Option<LodBudget>,
+}
+
+/// The most, in pixels, that drawing a far mesh as its coarse twin may move its outline:
+/// a positive, finite number of at most [`LodBudget::MAX_PX`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "f32", into = "f32")]
+pub struct LodBudget(f32);
+
+impl LodBudget {
+    /// The largest budget accepted (px).
+    pub const MAX_PX: f32 = 8.0;
+
+    /// A budget of `px` pixels.
+    ///
+    /// # Errors
+    /// A message when `px` is not in (0, [`LodBudget::MAX_PX`]].
+    pub fn new(px: f32) -> Result<Self, String> {
+        if px.is_finite() && px > 0.0 && px <= Self::MAX_PX {
+            Ok(Self(px))
+        } else {
+            Err(format!(
+                "a level-of-detail budget must be more than 0 and at most {} px, not {px}",
+                Self::MAX_PX
+            ))
+        }
+    }
+
+    /// The budget (px).
+    pub fn px(self) -> f32 {
+        self.0
+    }
+}
+
+// Budgets are finite by construction, so equality is total.
+impl Eq for LodBudget {}
+
+impl TryFrom<f32> for LodBudget {
+    type Error = String;
+    fn try_from(px: f32) -> Result<Self, String> {
+        Self::new(px)
+    }
+}
+
+impl From<LodBudget> for f32 {
+    fn from(b: LodBudget) -> f32 {
+        b.0
+    }
+}
+
+impl std::str::FromStr for LodBudget {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let px: f32 = s
+            .trim()
+            .parse()
+            .map_err(|e| format!("{s:?} is not a number of pixels: {e}"))?;
+        Self::new(px)
+    }
 }
 
 impl Default for RenderConfig {
@@ -96,6 +158,29 @@ impl Default for RenderConfig {
             width: 320,
             height: 240,
             preset: RenderPreset::Fast,
+            lod: None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_budget_is_a_positive_finite_number_of_pixels_up_to_the_most() {
+        assert_eq!("0.5".parse::<LodBudget>().map(LodBudget::px), Ok(0.5));
+        assert_eq!(LodBudget::new(8.0).map(LodBudget::px), Ok(8.0));
+        for bad in ["0", "-1", "8.5", "NaN", "inf", "half"] {
+            assert!(bad.parse::<LodBudget>().is_err(), "{bad}");
+        }
+        // Read and written as a plain number; off when absent.
+        let config: RenderConfig =
+            serde_json::from_str(r#"{"width": 320, "height": 240, "preset": "fast", "lod": 1.5}"#)
+                .expect("reads");
+        assert_eq!(config.lod.map(LodBudget::px), Some(1.5));
+        let json = serde_json::to_value(RenderConfig::default()).expect("writes");
+        assert!(json.get("lod").is_none(), "{json}");
+        assert!(serde_json::from_str::<LodBudget>("0").is_err());
     }
 }

@@ -1,13 +1,15 @@
 //! One camera's view on the CPU side: MuJoCo's abstract scene (`MjvScene`) updated from the
-//! model's state for a fixed camera, and culled to the camera's frustum. It holds no GL
-//! object, so it may be updated on one thread and drawn on another ([`super::parallel`]).
+//! model's state for a fixed camera, culled to the camera's frustum, and with far meshes
+//! drawn as their coarse twins where the configuration allows ([`super::lod`]). It holds no
+//! GL object, so it may be updated on one thread and drawn on another ([`super::parallel`]).
 
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
 
 use super::RenderError;
 use super::frustum::{Culled, cull_scene};
-use super::preset::RenderConfig;
+use super::lod::LevelsOfDetail;
+use super::preset::{LodBudget, RenderConfig};
 
 /// A camera's abstract scene and how it is culled.
 pub(crate) struct SceneView {
@@ -21,6 +23,14 @@ pub(crate) struct SceneView {
     frustum_culling: bool,
     /// Geoms the last update culled.
     culled: Culled,
+    /// The model's meshes with coarse twins.
+    lod: LevelsOfDetail,
+    /// How far a twin may move an outline; `None`: twins are not used.
+    lod_budget: Option<LodBudget>,
+    /// Image size (px), which the twins' choice depends on.
+    size: [u32; 2],
+    /// Geoms the last update drew as their twins.
+    coarsened: usize,
 }
 
 impl SceneView {
@@ -47,6 +57,10 @@ impl SceneView {
             culling_allowed: config.preset.culls_to_frustum(),
             frustum_culling: config.preset.culls_to_frustum(),
             culled: Culled::default(),
+            lod: LevelsOfDetail::of_model(render_model),
+            lod_budget: config.lod,
+            size: [config.width, config.height],
+            coarsened: 0,
         }
     }
 
@@ -58,6 +72,11 @@ impl SceneView {
     /// What the last update culled.
     pub(crate) fn culled(&self) -> Culled {
         self.culled
+    }
+
+    /// How many geoms the last update drew as their coarse twins.
+    pub(crate) fn coarsened(&self) -> usize {
+        self.coarsened
     }
 
     /// Updates the scene for camera `camera_id` of the model in its current state, and culls it.
@@ -84,6 +103,13 @@ impl SceneView {
             unsafe { cull_scene(self.scene.ffi_mut(), self.aspect) }
         } else {
             Culled::default()
+        };
+        self.coarsened = match self.lod_budget {
+            Some(budget) if !self.lod.is_empty() => {
+                // SAFETY: the scene was just updated; only its geoms' mesh ids are changed.
+                unsafe { self.lod.apply(self.scene.ffi_mut(), self.size, budget.px()) }
+            }
+            _ => 0,
         };
         Ok(())
     }

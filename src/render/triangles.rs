@@ -54,10 +54,12 @@ impl Serialize for ClassTriangles {
     }
 }
 
-/// Each model geom's triangles as drawn and its object's class.
+/// Each model geom's triangles as drawn and its object's class, and each mesh's triangles
+/// (a scene may draw a geom with another mesh: `super::lod`).
 #[derive(Debug, Clone)]
 pub(crate) struct TriangleTable {
     geoms: Vec<(u64, usize)>,
+    meshes: Vec<u64>,
 }
 
 impl TriangleTable {
@@ -91,7 +93,8 @@ impl TriangleTable {
                 (triangles, class.index())
             })
             .collect();
-        Self { geoms }
+        let meshes = faces.iter().map(|&f| f.max(0) as u64).collect();
+        Self { geoms, meshes }
     }
 
     /// The triangles of a scene's geoms (after culling), by class.
@@ -105,7 +108,12 @@ impl TriangleTable {
                 .ok()
                 .and_then(|id| self.geoms.get(id))
             {
-                out.0[class] += n;
+                // A mesh is counted as the scene draws it (2 × its id, plus 1 for a hull).
+                let drawn = (g.type_ == MjtGeom::mjGEOM_MESH as i32)
+                    .then(|| usize::try_from(g.dataid / 2).ok())
+                    .flatten()
+                    .and_then(|m| self.meshes.get(m).copied());
+                out.0[class] += drawn.unwrap_or(n);
             }
         }
         out

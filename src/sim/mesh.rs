@@ -5,7 +5,8 @@
 //! as their look needs (signal poles and lamps, bicycle wheels), with their own normals:
 //! MuJoCo's built-in cylinder has 16 stacks and 16 cap rings, and these were a quarter of a
 //! town frame's vertex work on a software rasteriser. Capsules likewise (people): MuJoCo's
-//! end caps, a side of few stacks.
+//! end caps, a side of few stacks. Ellipsoids (tree crowns, heads) as MuJoCo tessellates its
+//! sphere, or coarser for far away ([`super::lod`]).
 
 use std::fmt::Write as _;
 
@@ -217,42 +218,76 @@ impl TriMesh {
                 m.faces.extend([[b0, b1, t1], [b0, t1, t0]]);
             }
         }
-        // The end caps: rings at elevations π/2 · i / cap_stacks for i < cap_stacks, then
-        // the pole.
         let signs: &[f64] = if top_cap { &[1.0, -1.0] } else { &[-1.0] };
         for &sign in signs {
-            let first = m.vertices.len() as u32;
-            for i in 0..cap_stacks {
-                let el = sign * std::f64::consts::FRAC_PI_2 * f64::from(i) / f64::from(cap_stacks);
-                for k in 0..slices {
-                    let (c, s) = (azimuth(k).cos(), azimuth(k).sin());
-                    let n = [c * el.cos(), s * el.cos(), el.sin()];
-                    m.vertices.push([
-                        radius * n[0],
-                        radius * n[1],
-                        sign * half_length + radius * n[2],
-                    ]);
-                    m.normals.push(n);
-                }
-            }
-            let pole = m.vertices.len() as u32;
-            m.vertices.push([0.0, 0.0, sign * (half_length + radius)]);
-            m.normals.push([0.0, 0.0, sign]);
-            let at = |i: u32, k: u32| first + i * slices + k % slices;
-            let mut triangle = |a: u32, b: u32, c: u32| {
-                m.faces.push(if sign > 0.0 { [a, b, c] } else { [a, c, b] });
-            };
-            for i in 0..cap_stacks - 1 {
-                for k in 0..slices {
-                    triangle(at(i, k), at(i, k + 1), at(i + 1, k + 1));
-                    triangle(at(i, k), at(i + 1, k + 1), at(i + 1, k));
-                }
-            }
-            for k in 0..slices {
-                triangle(at(cap_stacks - 1, k), at(cap_stacks - 1, k + 1), pole);
-            }
+            m.add_cap(sign, half_length, [radius; 3], slices, cap_stacks);
         }
         m
+    }
+
+    /// An ellipsoid centred on the origin with semi-axes `radii`, drawn as MuJoCo draws its
+    /// sphere scaled to them: `slices` around, `half_stacks` rings from the equator to each
+    /// pole (MuJoCo's are half its sphere stacks: 8 by default), vertex 0 on +x, normals the
+    /// ellipsoid's.
+    pub fn ellipsoid(radii: [f64; 3], slices: u32, half_stacks: u32) -> Self {
+        let (slices, half_stacks) = (slices.max(3), half_stacks.max(1));
+        let mut m = Self::new();
+        for sign in [1.0, -1.0] {
+            m.add_cap(sign, 0.0, radii, slices, half_stacks);
+        }
+        m
+    }
+
+    /// A half-ellipsoid end cap on the `sign` side (+1 up, −1 down), its equator at
+    /// `sign × offset_z`: rings at elevations π/2 · i / `cap_stacks` for i < `cap_stacks`,
+    /// then a fan to the pole. Normals are the ellipsoid's.
+    fn add_cap(&mut self, sign: f64, offset_z: f64, radii: [f64; 3], slices: u32, cap_stacks: u32) {
+        let azimuth = |k: u32| f64::from(k % slices) / f64::from(slices) * std::f64::consts::TAU;
+        let normal = |u: [f64; 3]| {
+            let n = [u[0] / radii[0], u[1] / radii[1], u[2] / radii[2]];
+            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            n.map(|v| v / len)
+        };
+        let first = self.vertices.len() as u32;
+        for i in 0..cap_stacks {
+            let el = sign * std::f64::consts::FRAC_PI_2 * f64::from(i) / f64::from(cap_stacks);
+            for k in 0..slices {
+                let (c, s) = (azimuth(k).cos(), azimuth(k).sin());
+                let u = [c * el.cos(), s * el.cos(), el.sin()];
+                self.vertices.push([
+                    radii[0] * u[0],
+                    radii[1] * u[1],
+                    sign * offset_z + radii[2] * u[2],
+                ]);
+                self.normals.push(normal(u));
+            }
+        }
+        let pole = self.vertices.len() as u32;
+        self.vertices.push([0.0, 0.0, sign * (offset_z + radii[2])]);
+        self.normals.push([0.0, 0.0, sign]);
+        let at = |i: u32, k: u32| first + i * slices + k % slices;
+        let faces = &mut self.faces;
+        let mut triangle = |a: u32, b: u32, c: u32| {
+            faces.push(if sign > 0.0 { [a, b, c] } else { [a, c, b] });
+        };
+        for i in 0..cap_stacks - 1 {
+            for k in 0..slices {
+                triangle(at(i, k), at(i, k + 1), at(i + 1, k + 1));
+                triangle(at(i, k), at(i + 1, k + 1), at(i + 1, k));
+            }
+        }
+        for k in 0..slices {
+            triangle(at(cap_stacks - 1, k), at(cap_stacks - 1, k + 1), pole);
+        }
+    }
+
+    /// Each face's centroid.
+    #[cfg(test)]
+    pub(crate) fn face_centroids(&self) -> impl Iterator<Item = [f64; 3]> + '_ {
+        self.faces.iter().map(|t| {
+            let [a, b, c] = t.map(|i| self.vertices[i as usize]);
+            [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
+        })
     }
 
     /// The `<mesh>` asset element. `inertia="shell"` keeps MuJoCo's compiler content with
@@ -369,5 +404,30 @@ mod tests {
             open.vertices.iter().map(|v| v[2]).fold(f64::MIN, f64::max),
             h
         );
+    }
+
+    #[test]
+    fn an_ellipsoid_is_closed_outward_and_lies_on_its_surface() {
+        let radii = [1.9, 1.9, 1.6];
+        let m = TriMesh::ellipsoid(radii, 28, 8);
+        // MuJoCo's sphere: a fan and seven bands per half.
+        assert_eq!(m.triangle_count(), 2 * (28 + 2 * 7 * 28));
+        assert_eq!(m.normals.len(), m.vertices.len());
+        for (p, n) in m.vertices.iter().zip(&m.normals) {
+            let on = (0..3).map(|k| (p[k] / radii[k]).powi(2)).sum::<f64>();
+            assert!((on - 1.0).abs() < 1e-9, "{p:?}");
+            // The normal is the gradient's direction: along (x/a², y/b², z/c²).
+            let g = [0, 1, 2].map(|k| p[k] / radii[k].powi(2));
+            let cross = [
+                g[1] * n[2] - g[2] * n[1],
+                g[2] * n[0] - g[0] * n[2],
+                g[0] * n[1] - g[1] * n[0],
+            ];
+            assert!(cross.iter().all(|c| c.abs() < 1e-9), "{p:?} {n:?}");
+        }
+        assert_eq!(m.vertices[0], [1.9, 0.0, 0.0]);
+        let exact = 4.0 / 3.0 * std::f64::consts::PI * radii.iter().product::<f64>();
+        let v = signed_volume(&m);
+        assert!(v > 0.97 * exact && v < exact, "{v} {exact}");
     }
 }

@@ -1,6 +1,7 @@
 //! MuJoCo: MJCF documents (and the meshes they carry), the physics loop, and MuJoCo's log and
 //! error messages.
 
+pub mod lod;
 pub mod mesh;
 pub mod mjcf;
 pub mod mujoco_log;

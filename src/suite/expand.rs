@@ -19,6 +19,7 @@ use crate::agent::python::PythonAgentSpec;
 use crate::closed_loop::{RcoSetup, ReasonerKind, RunConfig};
 use crate::deficit::{DeficitClass, DeficitConfig};
 use crate::perception::PerceptionNoise;
+use crate::render::{LodBudget, RenderConfig};
 
 /// LLM-RCO as one episode runs it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -115,6 +116,15 @@ impl Episode {
                 });
             }
         };
+        let lod = s
+            .lod_px
+            .map(LodBudget::new)
+            .transpose()
+            .map_err(|message| SuiteError::Invalid {
+                origin: self.id.clone(),
+                field: "run.lod_px".into(),
+                message,
+            })?;
         Ok(RunConfig {
             route: self.route_source.clone(),
             agent,
@@ -131,6 +141,10 @@ impl Episode {
             max_game_s: s.max_game_s,
             rco,
             route_timeout: s.route_timeout,
+            render: RenderConfig {
+                lod,
+                ..RenderConfig::default()
+            },
             ..Default::default()
         })
     }

@@ -15,6 +15,7 @@ use super::SuiteError;
 use crate::closed_loop::ReasonerKind;
 use crate::deficit::{DeficitClass, DeficitFill, DeficitPattern};
 use crate::metrics::monitor::RouteTimeout;
+use crate::render::LodBudget;
 use crate::traffic::Density;
 
 /// The built-in suites: name and text (`suites/<name>.toml`).
@@ -245,6 +246,10 @@ pub struct RunSettings {
     /// `RCO_AGENT_PYTHON`, else `python3`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub agent_python: Option<PathBuf>,
+    /// Levels of detail: draw far people and tree crowns with coarse meshes where that moves
+    /// their outline by at most this many pixels (`rco run --lod-px`; default: off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lod_px: Option<f32>,
 }
 
 /// A suite file read and checked, with where it came from.
@@ -440,6 +445,9 @@ impl Suite {
         }
         if !(0.0..=1.0).contains(&r.miss_probability) {
             return Err(self.invalid("run.miss_probability", "must be in 0..=1"));
+        }
+        if let Some(px) = r.lod_px {
+            LodBudget::new(px).map_err(|m| self.invalid("run.lod_px", m))?;
         }
         Ok(())
     }

@@ -99,6 +99,7 @@ pub fn compile(
 ) -> MjcfSource {
     let mut xml = String::new();
     let mut assets = String::new();
+    let mut custom = String::new();
     header::write(&mut xml, name, net, atmosphere);
     // Flat features as meshes.
     let (road, bike, sidewalk) = roads::surfaces(net);
@@ -122,12 +123,18 @@ pub fn compile(
     }
     // One stream of colours: the parked cars', then the pool's cars and clothes.
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_ca75);
-    scenery::write(&mut xml, &mut assets, scenery, &mut rng);
+    scenery::write(&mut xml, &mut assets, &mut custom, scenery, &mut rng);
     signals::traffic_lights(&mut xml, &mut assets, net);
     signals::stop_signs(&mut xml, &mut assets, net);
-    actors::write(&mut xml, &mut assets, pool, &mut rng);
+    actors::write(&mut xml, &mut assets, &mut custom, pool, &mut rng);
     xml.push_str("  </worldbody>\n  <asset>\n");
     xml.push_str(&assets);
-    xml.push_str("  </asset>\n</mujoco>\n");
+    xml.push_str("  </asset>\n");
+    if !custom.is_empty() {
+        xml.push_str("  <custom>\n");
+        xml.push_str(&custom);
+        xml.push_str("  </custom>\n");
+    }
+    xml.push_str("</mujoco>\n");
     MjcfSource::with_sedan(format!("town {name}"), xml)
 }

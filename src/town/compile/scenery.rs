@@ -8,14 +8,16 @@ use rand_chacha::ChaCha8Rng;
 
 use super::actors::car_geoms;
 use super::{BUILDING_MATERIALS, CAR_COLOURS};
+use crate::sim::lod::LodMesh;
 use crate::sim::mesh::TriMesh;
 use crate::town::scenery::Scenery;
 
-/// Writes the scenery; the parked cars' colours come from `rng`, the trunk mesh goes into
-/// `assets`.
+/// Writes the scenery; the parked cars' colours come from `rng`, the trunk and crown meshes go
+/// into `assets`, the crown's level of detail into `custom`.
 pub(super) fn write(
     xml: &mut String,
     assets: &mut String,
+    custom: &mut String,
     scenery: &Scenery,
     rng: &mut ChaCha8Rng,
 ) {
@@ -36,17 +38,19 @@ pub(super) fn write(
     // A trunk is drawn as a mesh with MuJoCo's 28-slice outline and four stacks, like the
     // signal poles (MuJoCo's own cylinder has 16 stacks and 16 cap rings: 1736 triangles
     // against 280), and collides as a cylinder kept out of the cameras in geom group 3. The drawn
-    // geom keeps the name `tree_{i}_trunk` that segmentation reports.
+    // geom keeps the name `tree_{i}_trunk` that segmentation reports. A crown is a mesh of
+    // MuJoCo's sphere tessellation, with a coarse twin for far away (`sim::lod`).
     if !scenery.trees.is_empty() {
         assets.push_str(&TriMesh::cylinder(0.18, 1.6, 28, 4, 1).to_mjcf_asset("tree_trunk"));
         assets.push('\n');
+        LodMesh::ellipsoid(CROWN_RADII_M).write("tree_crown", assets, custom);
     }
     for (i, t) in scenery.trees.iter().enumerate() {
         let _ = writeln!(
             *xml,
             r#"    <geom name="tree_{i}_trunk_collision" type="cylinder" pos="{:.2} {:.2} 1.6" size="0.18 1.6" material="bark" group="3"/>
     <geom name="tree_{i}_trunk" type="mesh" mesh="tree_trunk" pos="{:.2} {:.2} 1.6" material="bark" contype="0" conaffinity="0"/>
-    <geom name="tree_{i}_crown" type="ellipsoid" pos="{:.2} {:.2} 4.4" size="1.9 1.9 1.6" material="leaves" contype="0" conaffinity="0"/>"#,
+    <geom name="tree_{i}_crown" type="mesh" mesh="tree_crown" pos="{:.2} {:.2} 4.4" material="leaves" contype="0" conaffinity="0"/>"#,
             t[0], t[1], t[0], t[1], t[0], t[1]
         );
     }
@@ -61,3 +65,6 @@ pub(super) fn write(
         xml.push_str("    </body>\n");
     }
 }
+
+/// A tree crown's semi-axes (m): an ellipsoid 4.4 m up.
+const CROWN_RADII_M: [f64; 3] = [1.9, 1.9, 1.6];

@@ -1,0 +1,167 @@
+//! Levels of detail at draw time: after culling, a mesh with a coarse twin in the model
+//! (`sim::lod`: `NAME`, `NAME_far`, numeric `rco_lod_NAME`) is drawn as its twin where the
+//! twin's surface, at most `deviation` metres from the mesh's, moves the outline by at most
+//! the pixel budget: beyond depth `deviation × focal length × k / budget`, with `k` the
+//! frustum corner's stretch. Only the scene's mesh id changes: the geom keeps its object,
+//! segmentation id and pose, so masks and depth move by a pixel along far outlines at most.
+//! It is off unless a budget is set (`RenderConfig::lod_px`).
+
+use mujoco_rs::mujoco_c::{mjvGLCamera, mjvGeom, mjvScene};
+use mujoco_rs::prelude::*;
+
+use crate::sim::lod::{FAR_SUFFIX, LOD_NUMERIC_PREFIX};
+
+/// The coarse twin of a mesh and how far apart their surfaces may lie.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Twin {
+    far_mesh: i32,
+    deviation_m: f32,
+}
+
+/// A model's meshes with coarse twins, by mesh id.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct LevelsOfDetail {
+    twins: Vec<Option<Twin>>,
+}
+
+impl LevelsOfDetail {
+    /// The twins `model` declares; a numeric naming a missing mesh or twin, or a deviation
+    /// that is not a positive number, declares none.
+    pub(crate) fn of_model(model: &MjModel) -> Self {
+        let nmesh = model.nmesh().max(0) as usize;
+        let mut twins = vec![None; nmesh];
+        let (adr, data) = (model.numeric_adr(), model.numeric_data());
+        for n in 0..model.nnumeric().max(0) as usize {
+            let Some(mesh) = model
+                .id_to_name(MjtObjBase::mjOBJ_NUMERIC, n)
+                .and_then(|name| name.strip_prefix(LOD_NUMERIC_PREFIX))
+            else {
+                continue;
+            };
+            let near = model.name_to_id(MjtObjBase::mjOBJ_MESH, mesh);
+            let far = model.name_to_id(MjtObjBase::mjOBJ_MESH, &format!("{mesh}{FAR_SUFFIX}"));
+            let deviation = adr
+                .get(n)
+                .and_then(|&a| usize::try_from(a).ok())
+                .and_then(|a| data.get(a))
+                .map(|&d| d as f32);
+            if let (Some(near), Some(far), Some(d)) = (near, far, deviation)
+                && d.is_finite()
+                && d > 0.0
+                && let Some(slot) = twins.get_mut(near)
+            {
+                *slot = Some(Twin {
+                    far_mesh: far as i32,
+                    deviation_m: d,
+                });
+            }
+        }
+        Self { twins }
+    }
+
+    /// Whether the model declares no twin.
+    pub(crate) fn is_empty(&self) -> bool {
+        self.twins.iter().all(Option::is_none)
+    }
+
+    /// Draws as their twins the meshes of `scene`, seen by its first camera in an image of
+    /// `size` (width, height px), whose twin moves the outline by at most `budget_px`;
+    /// returns how many.
+    ///
+    /// # Safety
+    /// `scene` must be a scene MuJoCo has updated: `geoms` points at `ngeom` valid geoms.
+    pub(crate) unsafe fn apply(
+        &self,
+        scene: &mut mjvScene,
+        size: [u32; 2],
+        budget_px: f32,
+    ) -> usize {
+        let Some(view) = View::of(&scene.camera[0], size) else {
+            return 0;
+        };
+        if budget_px.is_nan() || budget_px <= 0.0 || self.is_empty() {
+            return 0;
+        }
+        // SAFETY: the caller guarantees the scene's geoms are valid.
+        let geoms = unsafe { scene_geoms(scene) };
+        let mut swapped = 0;
+        for g in geoms.iter_mut() {
+            if g.type_ != MjtGeom::mjGEOM_MESH as i32 || g.dataid < 0 {
+                continue;
+            }
+            // MuJoCo's scene names a mesh 2 × id, plus 1 for its convex hull.
+            let (mesh, hull) = (g.dataid / 2, g.dataid % 2);
+            let Some(twin) = self.twins.get(mesh as usize).copied().flatten() else {
+                continue;
+            };
+            if view.outline_shift_px(g, twin.deviation_m) <= budget_px {
+                g.dataid = 2 * twin.far_mesh + hull;
+                swapped += 1;
+            }
+        }
+        swapped
+    }
+}
+
+/// What the outline shift of a far geom depends on: the eye, the view direction, the
+/// focal length in pixels and the stretch toward the frustum's corners.
+struct View {
+    eye: [f32; 3],
+    forward: [f32; 3],
+    near: f32,
+    focal_px: f32,
+    stretch: f32,
+}
+
+impl View {
+    fn of(camera: &mjvGLCamera, [width_px, height_px]: [u32; 2]) -> Option<Self> {
+        let near = camera.frustum_near;
+        let span = camera.frustum_top - camera.frustum_bottom;
+        let len = camera.forward.iter().map(|v| v * v).sum::<f32>().sqrt();
+        if camera.orthographic != 0 || !(near > 0.0 && span > 0.0 && len > 0.0) || height_px == 0 {
+            return None;
+        }
+        let focal_px = height_px as f32 * near / span;
+        // The widest tangents of the view, as `frustum::Frustum::of_camera` finds its sides.
+        let half_width = if camera.frustum_width > 0.0 {
+            camera.frustum_width
+        } else {
+            0.5 * width_px as f32 / height_px as f32 * span
+        };
+        let tan_x = (camera.frustum_center.abs() + half_width) / near;
+        let tan_y = camera.frustum_top.abs().max(camera.frustum_bottom.abs()) / near;
+        let tan = tan_x.max(tan_y);
+        Some(Self {
+            eye: camera.pos,
+            forward: camera.forward.map(|v| v / len),
+            near,
+            focal_px,
+            stretch: (1.0 + tan * tan).sqrt(),
+        })
+    }
+
+    /// The most a surface moved by `deviation_m` anywhere on geom `g` can move in the image
+    /// (px); infinite for a geom reaching in front of the near plane.
+    fn outline_shift_px(&self, g: &mjvGeom, deviation_m: f32) -> f32 {
+        let d = [0, 1, 2].map(|k| g.pos[k] - self.eye[k]);
+        let depth = d[0] * self.forward[0] + d[1] * self.forward[1] + d[2] * self.forward[2]
+            - g.modelrbound.max(0.0);
+        if depth.is_nan() || depth <= self.near {
+            return f32::INFINITY;
+        }
+        deviation_m * self.focal_px * self.stretch / depth
+    }
+}
+
+/// The scene's geoms, to swap meshes in.
+///
+/// # Safety
+/// `scene` must be a scene MuJoCo has updated: `geoms` points at `ngeom` valid geoms.
+unsafe fn scene_geoms(scene: &mut mjvScene) -> &mut [mjvGeom] {
+    let count = scene.ngeom.max(0) as usize;
+    if count == 0 || scene.geoms.is_null() {
+        return &mut [];
+    }
+    // SAFETY: the caller guarantees `geoms` holds `ngeom` initialised geoms.
+    unsafe { std::slice::from_raw_parts_mut(scene.geoms, count) }
+}
