@@ -45,6 +45,7 @@ pub mod episode;
 pub mod files;
 pub mod kinds;
 pub mod llm;
+pub mod memory;
 pub mod metrics;
 pub mod perception;
 pub mod plot;

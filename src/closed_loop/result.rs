@@ -354,6 +354,7 @@ pub fn bench_report(result: &RunResult, config: &RunConfig) -> serde_json::Value
         "width": config.render.width,
         "height": config.render.height,
         "lod_px": config.render.lod.map(LodBudget::px),
+        "freed_memory": crate::memory::freed_memory_setting(),
         "game_time_s": result.game_time_s,
         "wall_time_s": result.wall_time_s,
         "real_time_ratio": result.game_time_s / wall,

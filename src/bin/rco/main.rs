@@ -24,7 +24,10 @@ mod track;
 use clap::Parser as _;
 
 fn main() -> anyhow::Result<()> {
+    // Before any thread starts: the allocator's settings are global.
+    let freed = rco::memory::keep_freed_memory();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    log::debug!("freed memory: {freed:?}");
     rco::sim::mujoco_log::install();
     args::Cli::parse().command.dispatch()
 }
