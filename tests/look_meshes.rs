@@ -375,9 +375,10 @@ fn far_meshes_drawn_coarse_move_outlines_within_their_budget() {
                     // Within 0.5 px a far outline moves by under half a pixel, so a pixel on
                     // it changes object only where the edge passed near its centre; the
                     // coarse twins lie inside the fine meshes, so a coarse object shrinks.
-                    // Measured: at most 21 pixels of 76,800 change object, 19 of one object
-                    // (a pedestrian 7 m from the right camera, near its edge), 42 change
-                    // depth by more than 10 cm, mean colour difference at most 0.042 levels.
+                    // Only geoms small in the image are drawn coarse, so no long outline
+                    // moves. Measured: at most 23 pixels of 76,800 change object, 19 of one
+                    // object (a pedestrian 7 m from the right camera), 43 change depth by
+                    // more than 10 cm, mean colour difference at most 0.043 levels.
                     if k == 0 {
                         assert!(d.object_pixels <= 40, "{at}");
                         assert!(d.worst_object.0 <= 30, "{at}");

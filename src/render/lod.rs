@@ -2,9 +2,11 @@
 //! (`sim::lod`: `NAME`, `NAME_far`, numeric `rco_lod_NAME`) is drawn as its twin where the
 //! twin's surface, at most `deviation` metres from the mesh's, moves the outline by at most
 //! the pixel budget: beyond depth `deviation × focal length × k / budget`, with `k` the
-//! frustum corner's stretch. Only the scene's mesh id changes: the geom keeps its object,
-//! segmentation id and pose, so masks and depth move by a pixel along far outlines at most.
-//! It is off unless a budget is set (`RenderConfig::lod_px`).
+//! frustum corner's stretch, and only where the geom is small in the image (its bounding
+//! sphere's radius at most a sixteenth of the image's height: a long outline moved by a
+//! fraction of a pixel still flips many pixels). Only the scene's mesh id changes: the geom
+//! keeps its object, segmentation id and pose, so masks and depth move by under a pixel
+//! along far outlines. It is off unless a budget is set (`RenderConfig::lod`).
 
 use mujoco_rs::mujoco_c::{mjvGLCamera, mjvGeom, mjvScene};
 use mujoco_rs::prelude::*;
@@ -94,7 +96,7 @@ impl LevelsOfDetail {
             let Some(twin) = self.twins.get(mesh as usize).copied().flatten() else {
                 continue;
             };
-            if view.outline_shift_px(g, twin.deviation_m) <= budget_px {
+            if view.is_small(g) && view.outline_shift_px(g, twin.deviation_m) <= budget_px {
                 g.dataid = 2 * twin.far_mesh + hull;
                 swapped += 1;
             }
@@ -111,7 +113,13 @@ struct View {
     near: f32,
     focal_px: f32,
     stretch: f32,
+    /// The largest projected bounding radius a coarse geom may have (px).
+    small_px: f32,
 }
+
+/// The largest projected bounding radius of a geom drawn coarse, as a share of the image's
+/// height.
+const SMALL_OF_HEIGHT: f32 = 1.0 / 16.0;
 
 impl View {
     fn of(camera: &mjvGLCamera, [width_px, height_px]: [u32; 2]) -> Option<Self> {
@@ -137,15 +145,28 @@ impl View {
             near,
             focal_px,
             stretch: (1.0 + tan * tan).sqrt(),
+            small_px: SMALL_OF_HEIGHT * height_px as f32,
         })
+    }
+
+    /// The depth of a geom's bounding sphere's nearest point along the view.
+    fn nearest_depth(&self, g: &mjvGeom) -> f32 {
+        let d = [0, 1, 2].map(|k| g.pos[k] - self.eye[k]);
+        d[0] * self.forward[0] + d[1] * self.forward[1] + d[2] * self.forward[2]
+            - g.modelrbound.max(0.0)
+    }
+
+    /// Whether geom `g`'s bounding sphere, at its nearest depth, has a radius of at most
+    /// `small_px` in the image.
+    fn is_small(&self, g: &mjvGeom) -> bool {
+        let depth = self.nearest_depth(g);
+        depth > self.near && g.modelrbound.max(0.0) * self.focal_px <= self.small_px * depth
     }
 
     /// The most a surface moved by `deviation_m` anywhere on geom `g` can move in the image
     /// (px); infinite for a geom reaching in front of the near plane.
     fn outline_shift_px(&self, g: &mjvGeom, deviation_m: f32) -> f32 {
-        let d = [0, 1, 2].map(|k| g.pos[k] - self.eye[k]);
-        let depth = d[0] * self.forward[0] + d[1] * self.forward[1] + d[2] * self.forward[2]
-            - g.modelrbound.max(0.0);
+        let depth = self.nearest_depth(g);
         if depth.is_nan() || depth <= self.near {
             return f32::INFINITY;
         }

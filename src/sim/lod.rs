@@ -53,6 +53,18 @@ impl LodMesh {
         }
     }
 
+    /// A cylinder with MuJoCo's 28-slice outline near, with `stacks` along its side and
+    /// `rings` across each cap ([`TriMesh::cylinder`]), and [`FAR_SLICES`] with one stack and
+    /// one ring far: its side is straight and its caps flat, so only the slices move the
+    /// outline.
+    pub fn cylinder(radius: f64, half_height: f64, stacks: u32, rings: u32) -> Self {
+        Self {
+            near: TriMesh::cylinder(radius, half_height, 28, stacks, rings),
+            far: TriMesh::cylinder(radius, half_height, FAR_SLICES, 1, 1),
+            deviation_m: polygon_depth(radius, FAR_SLICES),
+        }
+    }
+
     /// The mesh drawn near.
     pub fn near(&self) -> &TriMesh {
         &self.near
@@ -94,6 +106,12 @@ pub fn tessellation_depth(radius: f64, slices: u32, half_stacks: u32) -> f64 {
     radius * (1.0 - (diagonal / 2.0).cos())
 }
 
+/// The deepest a regular polygon of `slices` sides inscribed in a circle of `radius` lies
+/// inside it (m): the sagitta of one side.
+pub fn polygon_depth(radius: f64, slices: u32) -> f64 {
+    radius * (1.0 - (std::f64::consts::PI / f64::from(slices.max(3))).cos())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -128,6 +146,14 @@ mod tests {
             "{custom}"
         );
         assert!((pair.deviation_m() - tessellation_depth(0.19, 14, 4)).abs() < 1e-12);
+        // A trunk: 280 triangles near, 56 far; only its outline's polygon moves.
+        let trunk = LodMesh::cylinder(0.18, 1.6, 4, 1);
+        assert_eq!(
+            (trunk.near().triangle_count(), trunk.far().triangle_count()),
+            (280, 56)
+        );
+        assert!(trunk.deviation_m() < pair.deviation_m());
+        assert!((polygon_depth(1.0, 4) - (1.0 - 0.5f64.sqrt())).abs() < 1e-12);
     }
 
     fn norm(v: [f64; 3]) -> f64 {

@@ -9,7 +9,6 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{ActorPool, CAR_COLOURS, HIDDEN_Z_M};
 use crate::sim::lod::LodMesh;
-use crate::sim::mesh::TriMesh;
 
 /// Writes the pool; the cars' colours and the people's clothes come from `rng`, the people's
 /// meshes go into `assets` and their levels of detail into `custom`.
@@ -45,10 +44,9 @@ pub(super) fn write(
     if pool.pedestrians > 0 || pool.bicycles > 0 {
         LodMesh::ellipsoid([HEAD_RADIUS_M; 3]).write("person_head", assets, custom);
     }
-    // Bicycle wheels are discs like the signal lamps.
+    // Bicycle wheels are discs like the signal lamps, with a coarse twin like the people.
     if pool.bicycles > 0 {
-        assets.push_str(&TriMesh::cylinder(0.34, 0.02, 28, 1, 4).to_mjcf_asset("bicycle_wheel"));
-        assets.push('\n');
+        LodMesh::cylinder(0.34, 0.02, 1, 4).write("bicycle_wheel", assets, custom);
         LodMesh::capsule(0.18, RIDER_HALF_LENGTH_M, true).write("bicycle_rider", assets, custom);
     }
     for i in 0..pool.pedestrians {

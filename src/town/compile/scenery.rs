@@ -9,7 +9,6 @@ use rand_chacha::ChaCha8Rng;
 use super::actors::car_geoms;
 use super::{BUILDING_MATERIALS, CAR_COLOURS};
 use crate::sim::lod::LodMesh;
-use crate::sim::mesh::TriMesh;
 use crate::town::scenery::Scenery;
 
 /// Writes the scenery; the parked cars' colours come from `rng`, the trunk and crown meshes go
@@ -39,10 +38,9 @@ pub(super) fn write(
     // signal poles (MuJoCo's own cylinder has 16 stacks and 16 cap rings: 1736 triangles
     // against 280), and collides as a cylinder kept out of the cameras in geom group 3. The drawn
     // geom keeps the name `tree_{i}_trunk` that segmentation reports. A crown is a mesh of
-    // MuJoCo's sphere tessellation, with a coarse twin for far away (`sim::lod`).
+    // MuJoCo's sphere tessellation. Both have a coarse twin for far away (`sim::lod`).
     if !scenery.trees.is_empty() {
-        assets.push_str(&TriMesh::cylinder(0.18, 1.6, 28, 4, 1).to_mjcf_asset("tree_trunk"));
-        assets.push('\n');
+        LodMesh::cylinder(0.18, 1.6, 4, 1).write("tree_trunk", assets, custom);
         LodMesh::ellipsoid(CROWN_RADII_M).write("tree_crown", assets, custom);
     }
     for (i, t) in scenery.trees.iter().enumerate() {
