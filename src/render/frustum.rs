@@ -63,6 +63,29 @@ impl Frustum {
         })
     }
 
+    /// The depth of a point along the view direction, from the eye.
+    pub fn depth_of(&self, point: [f32; 3]) -> f32 {
+        dot(sub(point, self.eye), self.forward)
+    }
+
+    /// The near plane's distance.
+    pub fn near(&self) -> f32 {
+        self.near
+    }
+
+    /// The near plane's height, over its distance: the vertical extent per unit of depth.
+    pub fn vertical_extent_per_depth(&self) -> f32 {
+        (self.top_y - self.bottom_y) / self.near
+    }
+
+    /// The tangent of the view's widest angle from its axis, horizontally or vertically.
+    pub fn widest_tangent(&self) -> f32 {
+        [self.left_x, self.right_x, self.bottom_y, self.top_y]
+            .iter()
+            .fold(0.0f32, |m, v| m.max(v.abs()))
+            / self.near
+    }
+
     /// Whether a sphere lies wholly outside the frustum (conservative: `false` when in doubt).
     pub fn excludes_sphere(&self, center: [f32; 3], radius: f32) -> bool {
         let d = sub(center, self.eye);

@@ -11,6 +11,7 @@
 use mujoco_rs::mujoco_c::{mjvGLCamera, mjvGeom, mjvScene};
 use mujoco_rs::prelude::*;
 
+use super::frustum::Frustum;
 use crate::sim::lod::{FAR_SUFFIX, LOD_NUMERIC_PREFIX};
 
 /// The coarse twin of a mesh and how far apart their surfaces may lie.
@@ -105,12 +106,10 @@ impl LevelsOfDetail {
     }
 }
 
-/// What the outline shift of a far geom depends on: the eye, the view direction, the
-/// focal length in pixels and the stretch toward the frustum's corners.
+/// What the outline shift of a far geom depends on: the camera's frustum, the focal
+/// length in pixels and the stretch toward the frustum's corners.
 struct View {
-    eye: [f32; 3],
-    forward: [f32; 3],
-    near: f32,
+    frustum: Frustum,
     focal_px: f32,
     stretch: f32,
     /// The largest projected bounding radius a coarse geom may have (px).
@@ -123,51 +122,37 @@ const SMALL_OF_HEIGHT: f32 = 1.0 / 16.0;
 
 impl View {
     fn of(camera: &mjvGLCamera, [width_px, height_px]: [u32; 2]) -> Option<Self> {
-        let near = camera.frustum_near;
-        let span = camera.frustum_top - camera.frustum_bottom;
-        let len = camera.forward.iter().map(|v| v * v).sum::<f32>().sqrt();
-        if camera.orthographic != 0 || !(near > 0.0 && span > 0.0 && len > 0.0) || height_px == 0 {
+        if height_px == 0 {
             return None;
         }
-        let focal_px = height_px as f32 * near / span;
-        // The widest tangents of the view, as `frustum::Frustum::of_camera` finds its sides.
-        let half_width = if camera.frustum_width > 0.0 {
-            camera.frustum_width
-        } else {
-            0.5 * width_px as f32 / height_px as f32 * span
-        };
-        let tan_x = (camera.frustum_center.abs() + half_width) / near;
-        let tan_y = camera.frustum_top.abs().max(camera.frustum_bottom.abs()) / near;
-        let tan = tan_x.max(tan_y);
+        let frustum = Frustum::of_camera(camera, width_px as f32 / height_px as f32)?;
+        let tan = frustum.widest_tangent();
         Some(Self {
-            eye: camera.pos,
-            forward: camera.forward.map(|v| v / len),
-            near,
-            focal_px,
+            focal_px: height_px as f32 / frustum.vertical_extent_per_depth(),
             stretch: (1.0 + tan * tan).sqrt(),
             small_px: SMALL_OF_HEIGHT * height_px as f32,
+            frustum,
         })
     }
 
     /// The depth of a geom's bounding sphere's nearest point along the view.
     fn nearest_depth(&self, g: &mjvGeom) -> f32 {
-        let d = [0, 1, 2].map(|k| g.pos[k] - self.eye[k]);
-        d[0] * self.forward[0] + d[1] * self.forward[1] + d[2] * self.forward[2]
-            - g.modelrbound.max(0.0)
+        self.frustum.depth_of(g.pos) - g.modelrbound.max(0.0)
     }
 
     /// Whether geom `g`'s bounding sphere, at its nearest depth, has a radius of at most
     /// `small_px` in the image.
     fn is_small(&self, g: &mjvGeom) -> bool {
         let depth = self.nearest_depth(g);
-        depth > self.near && g.modelrbound.max(0.0) * self.focal_px <= self.small_px * depth
+        depth > self.frustum.near()
+            && g.modelrbound.max(0.0) * self.focal_px <= self.small_px * depth
     }
 
     /// The most a surface moved by `deviation_m` anywhere on geom `g` can move in the image
     /// (px); infinite for a geom reaching in front of the near plane.
     fn outline_shift_px(&self, g: &mjvGeom, deviation_m: f32) -> f32 {
         let depth = self.nearest_depth(g);
-        if depth.is_nan() || depth <= self.near {
+        if depth.is_nan() || depth <= self.frustum.near() {
             return f32::INFINITY;
         }
         deviation_m * self.focal_px * self.stretch / depth
