@@ -28,8 +28,9 @@ pub(crate) struct LevelsOfDetail {
 }
 
 impl LevelsOfDetail {
-    /// The twins `model` declares; a numeric naming a missing mesh or twin, or a deviation
-    /// that is not a positive number, declares none.
+    /// The twins `model` declares. A numeric that names a missing mesh or twin, or holds a
+    /// deviation that is not a positive number, declares none, with a warning: the mesh is
+    /// then always drawn as it is.
     pub(crate) fn of_model(model: &MjModel) -> Self {
         let nmesh = model.nmesh().max(0) as usize;
         let mut twins = vec![None; nmesh];
@@ -41,22 +42,26 @@ impl LevelsOfDetail {
             else {
                 continue;
             };
+            let far_name = format!("{mesh}{FAR_SUFFIX}");
             let near = model.name_to_id(MjtObjBase::mjOBJ_MESH, mesh);
-            let far = model.name_to_id(MjtObjBase::mjOBJ_MESH, &format!("{mesh}{FAR_SUFFIX}"));
+            let far = model.name_to_id(MjtObjBase::mjOBJ_MESH, &far_name);
             let deviation = adr
                 .get(n)
                 .and_then(|&a| usize::try_from(a).ok())
                 .and_then(|a| data.get(a))
-                .map(|&d| d as f32);
-            if let (Some(near), Some(far), Some(d)) = (near, far, deviation)
-                && d.is_finite()
-                && d > 0.0
-                && let Some(slot) = twins.get_mut(near)
-            {
-                *slot = Some(Twin {
-                    far_mesh: far as i32,
-                    deviation_m: d,
-                });
+                .map(|&d| d as f32)
+                .filter(|d| d.is_finite() && *d > 0.0);
+            match (near.and_then(|m| twins.get_mut(m)), far, deviation) {
+                (Some(slot), Some(far), Some(deviation_m)) => {
+                    *slot = Some(Twin {
+                        far_mesh: far as i32,
+                        deviation_m,
+                    });
+                }
+                _ => log::warn!(
+                    "{LOD_NUMERIC_PREFIX}{mesh}: needs meshes `{mesh}` and `{far_name}` and a \
+                     positive deviation; `{mesh}` is drawn as it is"
+                ),
             }
         }
         Self { twins }
@@ -170,4 +175,45 @@ unsafe fn scene_geoms(scene: &mut mjvScene) -> &mut [mjvGeom] {
     }
     // SAFETY: the caller guarantees `geoms` holds `ngeom` initialised geoms.
     unsafe { std::slice::from_raw_parts_mut(scene.geoms, count) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::lod::LodMesh;
+    use crate::sim::mjcf::MjcfSource;
+
+    /// A model with the twins `custom` declares, over meshes `ball` and `ball_far`.
+    fn model(custom: &str) -> MjModel {
+        let pair = LodMesh::ellipsoid([0.5; 3]);
+        let (mut assets, mut numerics) = (String::new(), String::new());
+        pair.write("ball", &mut assets, &mut numerics);
+        let xml = format!(
+            "<mujoco><asset>{assets}</asset><custom>{custom}</custom><worldbody>\
+             <geom type=\"mesh\" mesh=\"ball\"/></worldbody></mujoco>"
+        );
+        let source = MjcfSource {
+            origin: "a test model".into(),
+            main_xml: xml.replace("NUMERICS", &numerics),
+            includes: Vec::new(),
+        };
+        source.load().expect("the test model loads")
+    }
+
+    #[test]
+    fn the_twins_a_model_declares_are_read_and_bad_ones_ignored() {
+        let good = LevelsOfDetail::of_model(&model("NUMERICS"));
+        let ball = 0;
+        assert_eq!(good.twins[ball].map(|t| t.far_mesh), Some(1));
+        assert!(!good.is_empty());
+        for bad in [
+            r#"<numeric name="rco_lod_ball" data="0"/>"#,
+            r#"<numeric name="rco_lod_ball" data="-1"/>"#,
+            r#"<numeric name="rco_lod_cube" data="0.1"/>"#,
+            r#"<numeric name="rco_lod_ball_far" data="0.1"/>"#,
+        ] {
+            assert!(LevelsOfDetail::of_model(&model(bad)).is_empty(), "{bad}");
+        }
+        assert!(LevelsOfDetail::of_model(&model("")).is_empty());
+    }
 }
