@@ -9,6 +9,7 @@
 //! | 0 | [`kinds`] | object classes with CARLA's palette; weather and daylight; range checks |
 //! | 0 | [`vehicle`] | the ego sedan: the paper's action, tyre model, parameters, sensors |
 //! | 0 | [`plot`] | charts as PNG: grouped bar charts in panels, an embedded font |
+//! | 0 | [`memory`] | the C allocator told to keep freed memory (glibc's trim threshold) |
 //! | 1 | [`control`] | lane paths, pure pursuit, speed control |
 //! | 1 | [`sim`] | MJCF documents and meshes, the physics loop, determinism digests |
 //! | 2 | [`render`] | headless EGL rendering of the cameras (RGB, segmentation, depth); the pinhole model |
