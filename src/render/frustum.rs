@@ -119,12 +119,12 @@ pub unsafe fn cull_scene(scene: &mut mjvScene, aspect: f32) -> Culled {
     let Some(frustum) = Frustum::of_camera(&scene.camera[0], aspect) else {
         return Culled::default();
     };
-    let count = scene.ngeom.max(0) as usize;
-    if count == 0 || scene.geoms.is_null() {
+    // SAFETY: the caller guarantees `geoms` holds `ngeom` initialised geoms.
+    let geoms = unsafe { scene_geoms(scene) };
+    let count = geoms.len();
+    if count == 0 {
         return Culled::default();
     }
-    // SAFETY: the caller guarantees `geoms` holds `ngeom` initialised geoms.
-    let geoms: &mut [mjvGeom] = unsafe { std::slice::from_raw_parts_mut(scene.geoms, count) };
     let ground = Ground::of_scene(geoms).filter(|g| g.is_seen_from(frustum.eye));
     let mut kept = 0;
     let mut culled = Culled::default();
@@ -143,6 +143,20 @@ pub unsafe fn cull_scene(scene: &mut mjvScene, aspect: f32) -> Culled {
     }
     scene.ngeom = kept as i32;
     culled
+}
+
+/// The scene's geoms, to filter or change before drawing (culling here, levels of detail in
+/// `super::lod`); empty when the scene has none.
+///
+/// # Safety
+/// `scene` must be a scene MuJoCo has updated: `geoms` points at `ngeom` valid geoms.
+pub(crate) unsafe fn scene_geoms(scene: &mut mjvScene) -> &mut [mjvGeom] {
+    let count = scene.ngeom.max(0) as usize;
+    if count == 0 || scene.geoms.is_null() {
+        return &mut [];
+    }
+    // SAFETY: the caller guarantees `geoms` holds `ngeom` initialised geoms.
+    unsafe { std::slice::from_raw_parts_mut(scene.geoms, count) }
 }
 
 /// What [`cull_scene`] dropped.

@@ -11,7 +11,7 @@
 use mujoco_rs::mujoco_c::{mjvGLCamera, mjvGeom, mjvScene};
 use mujoco_rs::prelude::*;
 
-use super::frustum::Frustum;
+use super::frustum::{Frustum, scene_geoms};
 use crate::sim::lod::{FAR_SUFFIX, LOD_NUMERIC_PREFIX};
 
 /// The coarse twin of a mesh and how far apart their surfaces may lie.
@@ -162,19 +162,6 @@ impl View {
         }
         deviation_m * self.focal_px * self.stretch / depth
     }
-}
-
-/// The scene's geoms, to swap meshes in.
-///
-/// # Safety
-/// `scene` must be a scene MuJoCo has updated: `geoms` points at `ngeom` valid geoms.
-unsafe fn scene_geoms(scene: &mut mjvScene) -> &mut [mjvGeom] {
-    let count = scene.ngeom.max(0) as usize;
-    if count == 0 || scene.geoms.is_null() {
-        return &mut [];
-    }
-    // SAFETY: the caller guarantees `geoms` holds `ngeom` initialised geoms.
-    unsafe { std::slice::from_raw_parts_mut(scene.geoms, count) }
 }
 
 #[cfg(test)]

@@ -105,7 +105,7 @@ impl SceneView {
             Culled::default()
         };
         self.coarsened = match self.lod_budget {
-            Some(budget) if !self.lod.is_empty() => {
+            Some(budget) => {
                 // SAFETY: the scene was just updated; only its geoms' mesh ids are changed.
                 unsafe { self.lod.apply(self.scene.ffi_mut(), self.size, budget.px()) }
             }
