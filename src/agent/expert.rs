@@ -522,6 +522,7 @@ mod tests {
             speed_limit_mps: 13.9,
             lanes_beside: vec![],
             crosswalks_s_m: vec![],
+            lane_width_m: 3.5,
             junctions: vec![super::super::JunctionAhead {
                 s_m: 50.0,
                 stop_line_s_m: 46.0,

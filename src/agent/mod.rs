@@ -147,6 +147,8 @@ pub struct Navigation {
     /// Route distances of the crosswalks painted across the route's lanes (their near edges),
     /// from 10 m behind the car to 150 m ahead: road markings, which the map gives.
     pub crosswalks_s_m: Vec<f64>,
+    /// The town's lane width (m): road geometry the map gives.
+    pub lane_width_m: f64,
 }
 
 impl Navigation {
@@ -187,6 +189,7 @@ impl Navigation {
             junctions,
             lanes_beside: lanes_beside(plan, net, progress_m - 10.0, progress_m + 150.0),
             crosswalks_s_m: crosswalks(plan, net, progress_m - 10.0, progress_m + 150.0),
+            lane_width_m: net.lane_width_m,
         }
     }
 

@@ -38,6 +38,12 @@ const LOOK_M: f64 = 60.0;
 const IN_LANE_M: f64 = 1.2;
 /// Below this a vehicle stands (m/s).
 const STANDING_MPS: f64 = 0.3;
+/// A vehicle already watched standing stays a candidate while its measured speed is below this
+/// (m/s). A perceived track's speed jumps to 1.5–1.8 m/s for a few frames when a detection
+/// jitters (a broken-down car 12–35 m ahead on `bench36_arterial_04`); a hold that lapses for
+/// them lets the car run up closer than it can pull out from. A pass starts only on a frame
+/// where the vehicle measures as standing.
+const STILL_STANDING_MPS: f64 = 2.5;
 /// The lane beside must be free this far behind the car (m), and 3 s of a vehicle's speed more.
 const ROOM_BEHIND_M: f64 = 8.0;
 const ROOM_BEHIND_S: f64 = 3.0;
@@ -122,6 +128,18 @@ struct Watched {
     seen_s: f64,
 }
 
+impl Watched {
+    /// Seen within the last second (one unseen longer is forgotten).
+    fn recent(&self, t_s: f64) -> bool {
+        t_s - self.seen_s < 1.0
+    }
+
+    /// Whether a vehicle at `at` is this one.
+    fn is_at(&self, at: [f64; 2]) -> bool {
+        (self.at[0] - at[0]).hypot(self.at[1] - at[1]) < 1.5
+    }
+}
+
 /// One agent's passing: the standing vehicles it watches and the pass under way.
 #[derive(Debug, Clone, Default)]
 pub struct Passing {
@@ -129,11 +147,13 @@ pub struct Passing {
     pass: Option<Pass>,
 }
 
-/// The candidate ahead: where it is, and the route distances of its rear and front.
+/// The candidate ahead: where it is, the route distances of its rear and front, and whether
+/// it measures as standing this tick (not only as still standing, [`STILL_STANDING_MPS`]).
 struct Candidate {
     at: [f64; 2],
     rear_s_m: f64,
     front_s_m: f64,
+    standing_now: bool,
 }
 
 impl Passing {
@@ -151,7 +171,7 @@ impl Passing {
             }
             self.pass = None;
         }
-        let Some(c) = candidate(nav, users) else {
+        let Some(c) = candidate(nav, users, &self.watched, t_s) else {
             return Advice::default();
         };
         let since = self.watch(c.at, t_s);
@@ -171,7 +191,11 @@ impl Passing {
             // standstill, at walking pace.
             in_m = in_m.min(gap / 0.65).max(TIGHT_RAMP_M);
         }
-        if t_s - since < STOOD_S || gap < 0.6 * in_m || !room(nav, users, offset, c.front_s_m) {
+        if t_s - since < STOOD_S
+            || !c.standing_now
+            || gap < 0.6 * in_m
+            || !room(nav, users, offset, c.front_s_m)
+        {
             return hold;
         }
         let mut pass = Pass {
@@ -201,12 +225,8 @@ impl Passing {
     /// Since when the standing vehicle at `at` has been seen standing (a vehicle not seen for
     /// a second is forgotten).
     fn watch(&mut self, at: [f64; 2], t_s: f64) -> f64 {
-        self.watched.retain(|w| t_s - w.seen_s < 1.0);
-        match self
-            .watched
-            .iter_mut()
-            .find(|w| (w.at[0] - at[0]).hypot(w.at[1] - at[1]) < 1.5)
-        {
+        self.watched.retain(|w| w.recent(t_s));
+        match self.watched.iter_mut().find(|w| w.is_at(at)) {
             Some(w) => {
                 w.seen_s = t_s;
                 w.since_s
@@ -242,6 +262,7 @@ fn driving(nav: &Navigation, ego: &EgoState, pass: &Pass) -> Advice {
             junctions: nav.junctions.clone(),
             lanes_beside: vec![],
             crosswalks_s_m: nav.crosswalks_s_m.clone(),
+            lane_width_m: nav.lane_width_m,
         }),
         hold: None,
         speed_cap_mps: beside.then_some(PASS_MPS),
@@ -259,9 +280,15 @@ fn on_route(nav: &Navigation, u: &RoadUser, from_s_m: f64, to_s_m: f64) -> Optio
     ))
 }
 
-/// The first road user in the route's lane ahead, if it stands, is not a queue's tail and is
-/// not waiting at a junction or a crosswalk.
-fn candidate(nav: &Navigation, users: &[RoadUser]) -> Option<Candidate> {
+/// The first road user in the route's lane ahead, if it stands (or, already `watched` standing,
+/// still does: [`STILL_STANDING_MPS`]), is not a queue's tail and is not waiting at a junction
+/// or a crosswalk.
+fn candidate(
+    nav: &Navigation,
+    users: &[RoadUser],
+    watched: &[Watched],
+    t_s: f64,
+) -> Option<Candidate> {
     let ahead = nav.progress_m..nav.progress_m + LOOK_M;
     let in_lane: Vec<(f64, f64, &RoadUser)> = users
         .iter()
@@ -286,10 +313,14 @@ fn candidate(nav: &Navigation, users: &[RoadUser]) -> Option<Candidate> {
         .map(|j| j.s_m)
         .chain(nav.crosswalks_s_m.iter().copied())
         .any(|j| j > s - 5.0 && j < s + JUNCTION_M);
-    (speed < STANDING_MPS && !queue && !at_junction).then_some(Candidate {
+    let still =
+        speed < STILL_STANDING_MPS && watched.iter().any(|w| w.recent(t_s) && w.is_at(first.at));
+    let standing_now = speed < STANDING_MPS;
+    ((standing_now || still) && !queue && !at_junction).then_some(Candidate {
         at: first.at,
         rear_s_m: s - half,
         front_s_m: s + half,
+        standing_now,
     })
 }
 

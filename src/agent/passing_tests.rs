@@ -13,6 +13,7 @@ fn nav(progress_m: f64) -> Navigation {
         speed_limit_mps: 13.9,
         junctions: vec![],
         crosswalks_s_m: vec![],
+        lane_width_m: 3.5,
         lanes_beside: vec![LaneBeside {
             from_s_m: 0.0,
             to_s_m: 400.0,
@@ -173,4 +174,46 @@ fn a_car_standing_close_behind_it_pulls_out_on_a_tighter_ramp_and_not_closer_tha
         let a = p.advise(&nav(closer), &ego_at(closer), 0.5 * f64::from(k), &one);
         assert!(a.navigation.is_none() && a.hold.is_some());
     }
+}
+
+#[test]
+fn a_watched_car_whose_measured_speed_jitters_is_still_held_for_and_passed_once_it_measures_standing()
+ {
+    let standing = [car([100.0, 0.0], 0.0)];
+    // Its track's speed jumps to 1.7 m/s for a few frames (a detection that jitters).
+    let jitter = [car([100.0, 0.0], 1.7)];
+    let mut p = Passing::default();
+    assert!(
+        p.advise(&nav(60.0), &ego_at(60.0), 0.0, &standing)
+            .hold
+            .is_some()
+    );
+    for k in 1..=4 {
+        let a = p.advise(&nav(60.0), &ego_at(60.0), 0.1 * f64::from(k), &jitter);
+        assert!(a.hold.is_some(), "the hold lapsed at a jittered frame {k}");
+    }
+    for k in 5..60 {
+        let a = p.advise(&nav(60.0), &ego_at(60.0), 0.1 * f64::from(k), &standing);
+        assert!(a.hold.is_some() && a.navigation.is_none());
+    }
+    // Its clock was not restarted by the jitter, but a pass starts only on a standing frame.
+    let a = p.advise(&nav(60.0), &ego_at(60.0), STOOD_S + 0.1, &jitter);
+    assert!(a.navigation.is_none() && a.hold.is_some());
+    let a = p.advise(&nav(60.0), &ego_at(60.0), STOOD_S + 0.2, &standing);
+    assert!(a.navigation.is_some(), "it passes");
+    // A car first seen at that speed is not a candidate; nor is one that drives off.
+    let mut p = Passing::default();
+    assert!(
+        p.advise(&nav(60.0), &ego_at(60.0), 0.0, &jitter)
+            .hold
+            .is_none()
+    );
+    let mut p = Passing::default();
+    p.advise(&nav(60.0), &ego_at(60.0), 0.0, &standing);
+    let off = [car([100.0, 0.0], 3.0)];
+    assert!(
+        p.advise(&nav(60.0), &ego_at(60.0), 0.1, &off)
+            .hold
+            .is_none()
+    );
 }

@@ -42,9 +42,11 @@ pub enum Style {
     Cautious,
 }
 
-/// Lateral distance from the route within which a person is in the car's lane (m): half a lane
-/// and a person's radius.
-const PEDESTRIAN_IN_LANE_M: f64 = 2.15;
+/// A person's radius (m): one whose centre is within half a lane and this of the route's
+/// centre line is in the car's lane (2.15 m in a 3.5 m lane). A person farther out (on the kerb,
+/// waiting to cross) is beside it: in `oldtown`'s 3 m lanes a person standing 2.1 m out, on the
+/// pavement, was once stopped for as in the lane, and both waited until the route was ended.
+const PERSON_RADIUS_M: f64 = 0.4;
 
 /// The speed at which a person beside the lane is passed (m/s).
 const PASSING_PEDESTRIAN_MPS: f64 = 3.0;
@@ -180,7 +182,9 @@ impl PerceivedAgent {
             if creeping && gap > 3.0 {
                 continue;
             }
-            if d.class == ObjectClass::Pedestrian && lat.abs() > PEDESTRIAN_IN_LANE_M {
+            if d.class == ObjectClass::Pedestrian
+                && lat.abs() > nav.lane_width_m / 2.0 + PERSON_RADIUS_M
+            {
                 // A person beside the lane (on the kerb, waiting to cross) is passed slowly,
                 // not stopped for: they step out once the car has gone by, and a car that
                 // waits for them while they wait for it would wait for ever.

@@ -49,12 +49,18 @@ fn pedestrian(x: f64, y: f64) -> Detection {
 
 /// One tick of a `style` agent at 5 m/s on a straight road, seeing `detections`.
 fn act(style: Style, detections: &[Detection]) -> (Action, String) {
+    act_in_lane(style, 3.5, detections)
+}
+
+/// [`act`] in a town whose lanes are `lane_width_m` wide.
+fn act_in_lane(style: Style, lane_width_m: f64, detections: &[Detection]) -> (Action, String) {
     let nav = Navigation {
         path: LanePath::new(vec![[-10.0, 0.0], [300.0, 0.0]], false),
         progress_m: 10.0,
         speed_limit_mps: 13.9,
         lanes_beside: vec![],
         crosswalks_s_m: vec![],
+        lane_width_m,
         junctions: vec![],
     };
     let obs = Observation {
@@ -92,6 +98,21 @@ fn a_person_in_the_lane_is_stopped_for_and_one_on_the_kerb_is_passed_slowly() {
     }
 }
 
+#[test]
+fn whether_a_person_is_in_the_lane_follows_the_towns_lane_width() {
+    for style in [Style::Aggressive, Style::Cautious] {
+        // 2.1 m out: in a 3.5 m lane (half of it and a person's radius: 2.15 m) ...
+        let (a, why) = act_in_lane(style, 3.5, &[pedestrian(6.0, -2.1)]);
+        assert!(a.brake > 0.99, "{style:?}: {a:?} ({why})");
+        // ... but on the pavement beside a 3 m lane (1.9 m), as in `oldtown`.
+        let (a, why) = act_in_lane(style, 3.0, &[pedestrian(6.0, -2.1)]);
+        assert!(why.contains("passing a pedestrian"), "{style:?}: {why}");
+        assert!(a.brake <= 0.5, "{style:?}: {a:?} ({why})");
+        let (a, why) = act_in_lane(style, 3.0, &[pedestrian(6.0, -1.8)]);
+        assert!(a.brake > 0.99, "{style:?}: {a:?} ({why})");
+    }
+}
+
 fn seen(class: ObjectClass, x: f64, y: f64) -> Detection {
     Detection {
         class,
@@ -113,6 +134,7 @@ fn wait_at_stop_sign(
         speed_limit_mps: 13.9,
         lanes_beside: vec![],
         crosswalks_s_m: vec![],
+        lane_width_m: 3.5,
         junctions: vec![JunctionAhead {
             s_m: 13.0,
             stop_line_s_m: 10.0 + FRONT_BUMPER_M + 0.5,
@@ -198,6 +220,7 @@ fn the_cautious_agent_brakes_for_a_cyclist_that_will_cross_its_lane() {
         speed_limit_mps: 13.9,
         lanes_beside: vec![],
         crosswalks_s_m: vec![],
+        lane_width_m: 3.5,
         junctions: vec![],
     };
     // From the right, 7 m ahead, toward the lane at 5 m/s: 3.5 m right of it at 0.5 s.
@@ -230,6 +253,7 @@ fn wait_at_roundabout(
         speed_limit_mps: 11.1,
         lanes_beside: vec![],
         crosswalks_s_m: vec![],
+        lane_width_m: 3.5,
         junctions: vec![JunctionAhead {
             s_m: 10.0 + FRONT_BUMPER_M + 1.0,
             stop_line_s_m: 9.0 + FRONT_BUMPER_M,

@@ -169,6 +169,7 @@ fn nav() -> Navigation {
         speed_limit_mps: 13.9,
         lanes_beside: vec![],
         crosswalks_s_m: vec![],
+        lane_width_m: 3.5,
         junctions: vec![],
     }
 }
