@@ -38,12 +38,13 @@ const LOOK_M: f64 = 60.0;
 const IN_LANE_M: f64 = 1.2;
 /// Below this a vehicle stands (m/s).
 const STANDING_MPS: f64 = 0.3;
-/// A vehicle already watched standing stays a candidate while its measured speed is below this
+/// For an agent that measures speeds from its own detections ([`Passing::measured`]), a
+/// vehicle already watched standing stays a candidate while its measured speed is below this
 /// (m/s). A perceived track's speed jumps to 1.5–1.8 m/s for a few frames when a detection
 /// jitters (a broken-down car 12–35 m ahead on `bench36_arterial_04`); a hold that lapses for
 /// them lets the car run up closer than it can pull out from. A pass starts only on a frame
 /// where the vehicle measures as standing.
-const STILL_STANDING_MPS: f64 = 2.5;
+pub const STILL_STANDING_MPS: f64 = 2.5;
 /// The lane beside must be free this far behind the car (m), and 3 s of a vehicle's speed more.
 const ROOM_BEHIND_M: f64 = 8.0;
 const ROOM_BEHIND_S: f64 = 3.0;
@@ -141,10 +142,23 @@ impl Watched {
 }
 
 /// One agent's passing: the standing vehicles it watches and the pass under way.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct Passing {
     watched: Vec<Watched>,
     pass: Option<Pass>,
+    /// Below this a vehicle already watched standing still stands (m/s).
+    still_standing_mps: f64,
+}
+
+impl Default for Passing {
+    /// For exact speeds (the expert's): a vehicle stands below [`STANDING_MPS`] only.
+    fn default() -> Self {
+        Self {
+            watched: Vec::new(),
+            pass: None,
+            still_standing_mps: STANDING_MPS,
+        }
+    }
 }
 
 /// The candidate ahead: where it is, the route distances of its rear and front, and whether
@@ -157,6 +171,15 @@ struct Candidate {
 }
 
 impl Passing {
+    /// For speeds measured from detections (the base agents'): a vehicle watched standing stays
+    /// a candidate through [`STILL_STANDING_MPS`] of jitter.
+    pub fn measured() -> Self {
+        Self {
+            still_standing_mps: STILL_STANDING_MPS,
+            ..Self::default()
+        }
+    }
+
     /// What passing asks this tick, from the navigation, the car's pose and the road users seen.
     pub fn advise(
         &mut self,
@@ -171,7 +194,8 @@ impl Passing {
             }
             self.pass = None;
         }
-        let Some(c) = candidate(nav, users, &self.watched, t_s) else {
+        let still = (&self.watched[..], self.still_standing_mps);
+        let Some(c) = candidate(nav, users, still, t_s) else {
             return Advice::default();
         };
         let since = self.watch(c.at, t_s);
@@ -280,13 +304,13 @@ fn on_route(nav: &Navigation, u: &RoadUser, from_s_m: f64, to_s_m: f64) -> Optio
     ))
 }
 
-/// The first road user in the route's lane ahead, if it stands (or, already `watched` standing,
-/// still does: [`STILL_STANDING_MPS`]), is not a queue's tail and is not waiting at a junction
-/// or a crosswalk.
+/// The first road user in the route's lane ahead, if it stands (or, among those `watched`
+/// standing, still does: below `still_mps`), is not a queue's tail and is not waiting at a
+/// junction or a crosswalk.
 fn candidate(
     nav: &Navigation,
     users: &[RoadUser],
-    watched: &[Watched],
+    (watched, still_mps): (&[Watched], f64),
     t_s: f64,
 ) -> Option<Candidate> {
     let ahead = nav.progress_m..nav.progress_m + LOOK_M;
@@ -313,8 +337,7 @@ fn candidate(
         .map(|j| j.s_m)
         .chain(nav.crosswalks_s_m.iter().copied())
         .any(|j| j > s - 5.0 && j < s + JUNCTION_M);
-    let still =
-        speed < STILL_STANDING_MPS && watched.iter().any(|w| w.recent(t_s) && w.is_at(first.at));
+    let still = speed < still_mps && watched.iter().any(|w| w.recent(t_s) && w.is_at(first.at));
     let standing_now = speed < STANDING_MPS;
     ((standing_now || still) && !queue && !at_junction).then_some(Candidate {
         at: first.at,

@@ -182,7 +182,12 @@ fn a_watched_car_whose_measured_speed_jitters_is_still_held_for_and_passed_once_
     let standing = [car([100.0, 0.0], 0.0)];
     // Its track's speed jumps to 1.7 m/s for a few frames (a detection that jitters).
     let jitter = [car([100.0, 0.0], 1.7)];
+    // The expert's exact speeds: a car moving at 1.7 m/s does not stand.
     let mut p = Passing::default();
+    p.advise(&nav(60.0), &ego_at(60.0), 0.0, &standing);
+    let expert = p.advise(&nav(60.0), &ego_at(60.0), 0.1, &jitter);
+    assert!(expert.hold.is_none());
+    let mut p = Passing::measured();
     assert!(
         p.advise(&nav(60.0), &ego_at(60.0), 0.0, &standing)
             .hold
@@ -202,13 +207,13 @@ fn a_watched_car_whose_measured_speed_jitters_is_still_held_for_and_passed_once_
     let a = p.advise(&nav(60.0), &ego_at(60.0), STOOD_S + 0.2, &standing);
     assert!(a.navigation.is_some(), "it passes");
     // A car first seen at that speed is not a candidate; nor is one that drives off.
-    let mut p = Passing::default();
+    let mut p = Passing::measured();
     assert!(
         p.advise(&nav(60.0), &ego_at(60.0), 0.0, &jitter)
             .hold
             .is_none()
     );
-    let mut p = Passing::default();
+    let mut p = Passing::measured();
     p.advise(&nav(60.0), &ego_at(60.0), 0.0, &standing);
     let off = [car([100.0, 0.0], 3.0)];
     assert!(

@@ -110,7 +110,7 @@ impl PerceivedAgent {
             heads_seen_at: None,
             released_at: None,
             tracks: RoadUserTracks::default(),
-            passing: Default::default(),
+            passing: super::passing::Passing::measured(),
             reason: String::new(),
         }
     }
