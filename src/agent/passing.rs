@@ -10,7 +10,9 @@
 //!   for people crossing is not passed: it may hide them);
 //! - that a candidate is passed once it has been seen standing for [`STOOD_S`], longer than any
 //!   scenario's designed hold (a hard-braking lead's 5 s). Until then the agent holds [`HOLD_M`]
-//!   short of it: room to pull out from a standstill;
+//!   short of it: room to pull out from a standstill. For speeds measured from detections
+//!   ([`Passing::measured`]) a vehicle watched standing stays a candidate through a few frames of
+//!   jittered speed ([`STILL_STANDING_MPS`]);
 //! - that the lane beside has room: no vehicle in it from 8 m (and 3 s of its speed)
 //!   behind the car to 25 m past the standing one;
 //! - the lateral profile: across over a smooth ramp, past it at [`PASS_MPS`] at most, and back.
