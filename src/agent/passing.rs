@@ -153,7 +153,7 @@ pub struct Passing {
 }
 
 impl Default for Passing {
-    /// For exact speeds (the expert's): a vehicle stands below [`STANDING_MPS`] only.
+    /// For exact speeds (the expert's): a vehicle stands below 0.3 m/s only.
     fn default() -> Self {
         Self {
             watched: Vec::new(),
