@@ -163,13 +163,13 @@ impl Default for Passing {
     }
 }
 
-/// The candidate ahead: where it is, the route distances of its rear and front, and whether
-/// it measures as standing this tick (not only as still standing, [`STILL_STANDING_MPS`]).
+/// The candidate ahead: where it is, the route distances of its rear and front, and its speed
+/// as measured this tick.
 struct Candidate {
     at: [f64; 2],
     rear_s_m: f64,
     front_s_m: f64,
-    standing_now: bool,
+    speed_mps: f64,
 }
 
 impl Passing {
@@ -196,8 +196,7 @@ impl Passing {
             }
             self.pass = None;
         }
-        let still = (&self.watched[..], self.still_standing_mps);
-        let Some(c) = candidate(nav, users, still, t_s) else {
+        let Some(c) = candidate(nav, users, |at, speed| self.stands(at, speed, t_s)) else {
             return Advice::default();
         };
         let since = self.watch(c.at, t_s);
@@ -218,7 +217,7 @@ impl Passing {
             in_m = in_m.min(gap / 0.65).max(TIGHT_RAMP_M);
         }
         if t_s - since < STOOD_S
-            || !c.standing_now
+            || c.speed_mps >= STANDING_MPS
             || gap < 0.6 * in_m
             || !room(nav, users, offset, c.front_s_m)
         {
@@ -246,6 +245,14 @@ impl Passing {
     /// Whether a pass is under way.
     pub fn passing(&self) -> bool {
         self.pass.is_some()
+    }
+
+    /// Whether a vehicle at `at` measuring `speed_mps` stands: below [`STANDING_MPS`], or below
+    /// this agent's allowance if it is one already watched standing.
+    fn stands(&self, at: [f64; 2], speed_mps: f64, t_s: f64) -> bool {
+        speed_mps < STANDING_MPS
+            || (speed_mps < self.still_standing_mps
+                && self.watched.iter().any(|w| w.recent(t_s) && w.is_at(at)))
     }
 
     /// Since when the standing vehicle at `at` has been seen standing (a vehicle not seen for
@@ -306,14 +313,12 @@ fn on_route(nav: &Navigation, u: &RoadUser, from_s_m: f64, to_s_m: f64) -> Optio
     ))
 }
 
-/// The first road user in the route's lane ahead, if it stands (or, among those `watched`
-/// standing, still does: below `still_mps`), is not a queue's tail and is not waiting at a
-/// junction or a crosswalk.
+/// The first road user in the route's lane ahead, if it `stands` (given where it is and its
+/// speed), is not a queue's tail and is not waiting at a junction or a crosswalk.
 fn candidate(
     nav: &Navigation,
     users: &[RoadUser],
-    (watched, still_mps): (&[Watched], f64),
-    t_s: f64,
+    stands: impl Fn([f64; 2], f64) -> bool,
 ) -> Option<Candidate> {
     let ahead = nav.progress_m..nav.progress_m + LOOK_M;
     let in_lane: Vec<(f64, f64, &RoadUser)> = users
@@ -339,13 +344,11 @@ fn candidate(
         .map(|j| j.s_m)
         .chain(nav.crosswalks_s_m.iter().copied())
         .any(|j| j > s - 5.0 && j < s + JUNCTION_M);
-    let still = speed < still_mps && watched.iter().any(|w| w.recent(t_s) && w.is_at(first.at));
-    let standing_now = speed < STANDING_MPS;
-    ((standing_now || still) && !queue && !at_junction).then_some(Candidate {
+    (stands(first.at, speed) && !queue && !at_junction).then_some(Candidate {
         at: first.at,
         rear_s_m: s - half,
         front_s_m: s + half,
-        standing_now,
+        speed_mps: speed,
     })
 }
 
