@@ -81,6 +81,7 @@ pub fn run(
                     height,
                     preset,
                     lod: None,
+                    renderer: Default::default(),
                 },
             )?;
             device = renderer.device().to_owned();

@@ -1,6 +1,6 @@
-//! The cameras' flags (`--width`, `--height`, `--preset`, `--lod-px`).
+//! The cameras' flags (`--width`, `--height`, `--preset`, `--lod-px`, `--renderer`).
 
-use crate::render::{LodBudget, RenderConfig, RenderPreset};
+use crate::render::{LodBudget, RenderConfig, RenderPreset, Renderer};
 
 /// The cameras' image size and render preset.
 #[derive(clap::Args, Debug, Clone)]
@@ -20,6 +20,11 @@ pub struct RenderArgs {
     /// so may an episode's path (docs/closed-loop.md, *Levels of detail*).
     #[arg(long, value_name = "PX")]
     pub lod_px: Option<LodBudget>,
+    /// Which renderer draws the cameras: MuJoCo's (the reference, two passes per camera) or
+    /// the renderer of its own (one pass for colour, object id and depth; fast preset only;
+    /// docs/architecture.md, *The renderer of its own*).
+    #[arg(long, value_enum, default_value_t = Renderer::Mujoco)]
+    pub renderer: Renderer,
 }
 
 impl RenderArgs {
@@ -30,6 +35,7 @@ impl RenderArgs {
             height: self.height,
             preset: self.preset,
             lod: self.lod_px,
+            renderer: self.renderer,
         }
     }
 }

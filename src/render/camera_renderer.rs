@@ -12,8 +12,9 @@ use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
 
 use super::RenderError;
+use super::draw_target::DrawTarget;
 use super::frustum::Culled;
-use super::gl_target::{self, GlTarget};
+use super::gl_target;
 use super::objects::ObjectTable;
 use super::preset::RenderConfig;
 use super::scene_view::SceneView;
@@ -24,7 +25,7 @@ pub use super::frame::{CameraFrame, Passes};
 /// The offscreen renderer: one scene and one GL context, used for each camera in turn.
 pub struct CameraRenderer {
     view: SceneView,
-    target: GlTarget,
+    target: DrawTarget,
     config: RenderConfig,
     objects: ObjectTable,
     triangles: TriangleTable,
@@ -35,7 +36,7 @@ impl std::fmt::Debug for CameraRenderer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("CameraRenderer")
             .field("config", &self.config)
-            .field("device", &self.target.device())
+            .field("device", &self.device())
             .finish_non_exhaustive()
     }
 }
@@ -49,8 +50,8 @@ impl CameraRenderer {
     pub fn new(model: &MjModel, config: RenderConfig) -> Result<Self, RenderError> {
         gl_target::check_resolution(config)?;
         let render_model = gl_target::render_model(model, config);
-        let target = GlTarget::new(&render_model, config)?;
         let objects = ObjectTable::new(model);
+        let target = DrawTarget::new(&render_model, config, &objects)?;
         Ok(Self {
             view: SceneView::new(&render_model, config, gl_target::wants_fog(model)),
             target,

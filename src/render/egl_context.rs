@@ -213,6 +213,14 @@ impl HeadlessGl {
     pub fn device(&self) -> &str {
         &self.device
     }
+
+    /// The address of a GL function, for a loader (`glow`); null where the driver lacks it.
+    pub fn proc_address(&self, name: &std::ffi::CStr) -> *const std::ffi::c_void {
+        match shared_display() {
+            Ok(shared) => shared.display.get_proc_address(name),
+            Err(_) => std::ptr::null(),
+        }
+    }
 }
 
 impl Drop for HeadlessGl {

@@ -4,6 +4,7 @@
 //! reader of the frames shares.
 
 pub mod camera_renderer;
+mod draw_target;
 pub(crate) mod egl_context;
 pub mod frame;
 pub mod frustum;
@@ -11,6 +12,7 @@ mod gl_target;
 pub mod image_files;
 mod lod;
 pub mod objects;
+mod own;
 pub mod parallel;
 pub mod pinhole;
 pub mod preset;
@@ -21,7 +23,7 @@ pub use camera_renderer::{CameraFrame, CameraRenderer, Passes};
 pub use objects::{ObjectInfo, ObjectTable, VisibleObject, visible_objects};
 pub use parallel::ParallelRenderer;
 pub use pinhole::Pinhole;
-pub use preset::{LodBudget, RenderConfig, RenderPreset, Tessellation};
+pub use preset::{LodBudget, RenderConfig, RenderPreset, Renderer, Tessellation};
 pub use triangles::ClassTriangles;
 
 /// Rendering errors.

@@ -19,8 +19,9 @@ use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
 
 use super::RenderError;
+use super::draw_target::DrawTarget;
 use super::frame::{CameraFrame, Passes};
-use super::gl_target::{self, GlTarget};
+use super::gl_target;
 use super::objects::ObjectTable;
 use super::preset::RenderConfig;
 use super::scene_view::SceneView;
@@ -220,7 +221,7 @@ fn start_lane(
     let thread = std::thread::Builder::new()
         .name(format!("rco-camera-{index}"))
         .spawn(move || {
-            let mut target = match GlTarget::new(&render_model, config) {
+            let mut target = match DrawTarget::new(&render_model, config, &objects) {
                 Ok(t) => t,
                 Err(e) => {
                     let _ = ready_tx.send(Err(e));

@@ -78,7 +78,35 @@ impl RenderPreset {
     }
 }
 
-/// Image size, preset and levels of detail of every camera.
+/// Which renderer draws the cameras.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Renderer {
+    /// MuJoCo's own renderer: a colour pass and a segmentation pass per camera, one draw
+    /// per geom. The reference.
+    #[default]
+    Mujoco,
+    /// The renderer of its own (`render::own`): one pass per camera for colour, object id
+    /// and depth, the geoms that never move drawn from one buffer. Fast preset only.
+    Own,
+}
+
+impl Renderer {
+    /// Whether this is MuJoCo's renderer (the default, left out of written configurations).
+    pub fn is_mujoco(&self) -> bool {
+        matches!(self, Self::Mujoco)
+    }
+
+    /// The renderer's name.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Mujoco => "mujoco",
+            Self::Own => "own",
+        }
+    }
+}
+
+/// Image size, preset, levels of detail and renderer of every camera.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RenderConfig {
     /// Width (px).
@@ -91,6 +119,9 @@ pub struct RenderConfig {
     /// (`render::lod`); `None` (the default) draws every mesh as it is.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lod: Option<LodBudget>,
+    /// Which renderer draws (MuJoCo's by default).
+    #[serde(default, skip_serializing_if = "Renderer::is_mujoco")]
+    pub renderer: Renderer,
 }
 
 /// The most, in pixels, that drawing a far mesh as its coarse twin may move its outline:
@@ -159,6 +190,7 @@ impl Default for RenderConfig {
             height: 240,
             preset: RenderPreset::Fast,
             lod: None,
+            renderer: Renderer::Mujoco,
         }
     }
 }

@@ -114,6 +114,11 @@ impl SceneView {
         Ok(())
     }
 
+    /// The scene, for reading.
+    pub(crate) fn scene(&self) -> &MjvScene {
+        &self.scene
+    }
+
     /// The scene, for drawing.
     pub(crate) fn scene_mut(&mut self) -> &mut MjvScene {
         &mut self.scene

@@ -1,0 +1,373 @@
+//! The renderer's GL buffers: every shape once in its own frame (drawn with a matrix per
+//! geom), the static batch (the geoms that never move, baked into world coordinates and cut
+//! into tiles that are culled as a whole), and the material table the shader reads each
+//! geom's colour, material and object id from.
+
+use std::collections::BTreeMap;
+
+use glam::{Mat4, Vec3};
+use glow::HasContext;
+use mujoco_rs::mujoco_c::mjvGeom;
+use mujoco_rs::prelude::*;
+
+use super::geoms;
+use super::shapes::{self, ShapeKey, VERTEX_FLOATS, Vertex};
+use crate::render::RenderError;
+use crate::render::objects::ObjectTable;
+
+fn context_error(detail: String) -> RenderError {
+    RenderError::Context { detail }
+}
+
+fn as_bytes(vertices: &[Vertex]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(vertices.len() * VERTEX_FLOATS * 4);
+    for v in vertices {
+        for x in v
+            .pos
+            .iter()
+            .chain(&v.normal)
+            .chain(&v.uv)
+            .chain([&v.slot])
+            .chain(&v.colour)
+        {
+            out.extend_from_slice(&x.to_ne_bytes());
+        }
+    }
+    out
+}
+
+/// Vertices shared between triangles, and the triangles as indices into them.
+#[derive(Debug, Default)]
+pub(super) struct Indexed {
+    vertices: Vec<Vertex>,
+    indices: Vec<u32>,
+    seen: std::collections::HashMap<[u32; VERTEX_FLOATS], u32>,
+}
+
+impl Indexed {
+    /// Appends triangles (three vertices each), sharing vertices equal to one already held
+    /// (the shader then runs once for them).
+    pub(super) fn extend(&mut self, triangles: &[Vertex]) {
+        for v in triangles {
+            let mut key = [0u32; VERTEX_FLOATS];
+            let floats = v
+                .pos
+                .iter()
+                .chain(&v.normal)
+                .chain(&v.uv)
+                .chain([&v.slot])
+                .chain(&v.colour);
+            for (k, x) in key.iter_mut().zip(floats) {
+                *k = x.to_bits();
+            }
+            let next = self.vertices.len() as u32;
+            let index = *self.seen.entry(key).or_insert(next);
+            if index == next {
+                self.vertices.push(*v);
+            }
+            self.indices.push(index);
+        }
+    }
+
+    /// How many indices are held.
+    pub(super) fn len(&self) -> usize {
+        self.indices.len()
+    }
+}
+
+/// A vertex array over one buffer of [`Vertex`]es and one of triangle indices.
+pub(super) struct VertexBuffer {
+    pub(super) vao: glow::VertexArray,
+    vbo: glow::Buffer,
+    ebo: glow::Buffer,
+}
+
+impl VertexBuffer {
+    /// Uploads the vertices and indices and describes their layout.
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn new(gl: &glow::Context, mesh: &Indexed) -> Result<Self, RenderError> {
+        unsafe {
+            let vao = gl.create_vertex_array().map_err(context_error)?;
+            let vbo = gl.create_buffer().map_err(context_error)?;
+            let ebo = gl.create_buffer().map_err(context_error)?;
+            gl.bind_vertex_array(Some(vao));
+            gl.bind_buffer(glow::ARRAY_BUFFER, Some(vbo));
+            gl.buffer_data_u8_slice(
+                glow::ARRAY_BUFFER,
+                &as_bytes(&mesh.vertices),
+                glow::STATIC_DRAW,
+            );
+            gl.bind_buffer(glow::ELEMENT_ARRAY_BUFFER, Some(ebo));
+            let index_bytes: Vec<u8> = mesh.indices.iter().flat_map(|i| i.to_ne_bytes()).collect();
+            gl.buffer_data_u8_slice(glow::ELEMENT_ARRAY_BUFFER, &index_bytes, glow::STATIC_DRAW);
+            let stride = (VERTEX_FLOATS * 4) as i32;
+            for (location, size, offset) in
+                [(0, 3, 0), (1, 3, 12), (2, 2, 24), (3, 1, 32), (4, 4, 36)]
+            {
+                gl.enable_vertex_attrib_array(location);
+                gl.vertex_attrib_pointer_f32(location, size, glow::FLOAT, false, stride, offset);
+            }
+            gl.bind_vertex_array(None);
+            Ok(Self { vao, vbo, ebo })
+        }
+    }
+
+    /// Frees the buffer.
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn delete(&self, gl: &glow::Context) {
+        unsafe {
+            gl.delete_vertex_array(self.vao);
+            gl.delete_buffer(self.vbo);
+            gl.delete_buffer(self.ebo);
+        }
+    }
+}
+
+/// Every shape of the model in its own frame, and where each lies in the buffer.
+pub(super) struct ShapeStore {
+    pub(super) buffer: VertexBuffer,
+    ranges: BTreeMap<ShapeKey, (i32, i32)>,
+}
+
+impl ShapeStore {
+    /// The builtin shapes, every plane geom's grid and every mesh.
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn new(gl: &glow::Context, model: &MjModel) -> Result<Self, RenderError> {
+        let nplane = model
+            .geom_type()
+            .iter()
+            .filter(|t| MjtGeom::from(**t) == MjtGeom::mjGEOM_PLANE)
+            .count();
+        let keys = [
+            ShapeKey::Box,
+            ShapeKey::Sphere,
+            ShapeKey::SphereTop,
+            ShapeKey::SphereBottom,
+            ShapeKey::Cylinder,
+            ShapeKey::CylinderOpen,
+            ShapeKey::Haze,
+        ]
+        .into_iter()
+        .chain((0..nplane).map(ShapeKey::Plane))
+        .chain((0..model.nmesh() as usize).map(ShapeKey::Mesh));
+        let mut all = Indexed::default();
+        let mut ranges = BTreeMap::new();
+        for key in keys {
+            let tris = shapes::triangles(model, key);
+            let first = all.len();
+            all.extend(&tris);
+            ranges.insert(key, (first as i32, tris.len() as i32));
+        }
+        Ok(Self {
+            buffer: unsafe { VertexBuffer::new(gl, &all)? },
+            ranges,
+        })
+    }
+
+    /// Where a shape's indices lie: first index and count.
+    pub(super) fn range(&self, key: ShapeKey) -> Option<(i32, i32)> {
+        self.ranges.get(&key).copied().filter(|r| r.1 > 0)
+    }
+}
+
+/// One geom in the static batch: its run of indices and a sphere around them.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Piece {
+    pub(super) first: i32,
+    pub(super) count: i32,
+    pub(super) centre: [f32; 3],
+    pub(super) radius: f32,
+}
+
+/// The geoms that never move, in world coordinates, neighbours near each other in the buffer.
+pub(super) struct StaticBatch {
+    pub(super) buffer: VertexBuffer,
+    pub(super) pieces: Vec<Piece>,
+    /// By model geom: whether the batch draws it.
+    pub(super) batched: Vec<bool>,
+}
+
+/// The side of the squares the batch's geoms are ordered by (m).
+const TILE_M: f32 = 40.0;
+
+impl StaticBatch {
+    /// Bakes `geoms` (a scene of the model, every geom in it) where they never move, are
+    /// opaque and untextured.
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn new(
+        gl: &glow::Context,
+        model: &MjModel,
+        scene_geoms: &[mjvGeom],
+    ) -> Result<Self, RenderError> {
+        let mut batched = vec![false; model.ngeom() as usize];
+        let mut by_tile: BTreeMap<(i64, i64), Vec<Vec<Vertex>>> = BTreeMap::new();
+        for geom in scene_geoms {
+            let Some(g) = geoms::model_geom(geom) else {
+                continue;
+            };
+            let bakeable = geom.rgba[3] >= 0.995
+                && geom.type_ != MjtGeom::mjGEOM_PLANE as i32
+                && geoms::texture_2d(model, geom).is_none()
+                && geoms::never_moves(model, g);
+            let parts = geoms::parts(geom);
+            if !bakeable || parts.is_empty() || batched.get(g).is_none_or(|&b| b) {
+                continue;
+            }
+            batched[g] = true;
+            let key = (
+                (geom.pos[0] / TILE_M).floor() as i64,
+                (geom.pos[1] / TILE_M).floor() as i64,
+            );
+            let mut out = Vec::new();
+            for (shape, m) in parts {
+                bake(&mut out, &shapes::triangles(model, shape), &m, g);
+            }
+            by_tile.entry(key).or_default().push(out);
+        }
+        let mut all = Indexed::default();
+        let mut pieces = Vec::new();
+        for vertices in by_tile.into_values().flatten() {
+            let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+            for v in &vertices {
+                lo = lo.min(Vec3::from(v.pos));
+                hi = hi.max(Vec3::from(v.pos));
+            }
+            pieces.push(Piece {
+                first: all.len() as i32,
+                count: vertices.len() as i32,
+                centre: ((lo + hi) * 0.5).into(),
+                radius: (hi - lo).length() * 0.5,
+            });
+            all.extend(&vertices);
+        }
+        Ok(Self {
+            buffer: unsafe { VertexBuffer::new(gl, &all)? },
+            pieces,
+            batched,
+        })
+    }
+}
+
+fn bake(out: &mut Vec<Vertex>, local: &[Vertex], m: &Mat4, slot: usize) {
+    let normal = geoms::normal_matrix(m);
+    for v in local {
+        let p = m.transform_point3(Vec3::from(v.pos));
+        let n = (normal * Vec3::from(v.normal)).normalize_or_zero();
+        out.push(Vertex {
+            pos: p.into(),
+            normal: n.into(),
+            slot: slot as f32,
+            ..*v
+        });
+    }
+}
+
+/// Geoms per row of the material table.
+const SLOTS_PER_ROW: usize = 1024;
+/// Texels per geom: colour; emission, specular, shininess, object id + 1.
+const TEXELS_PER_SLOT: usize = 2;
+
+/// Each model geom's colour, material and object id, as the shader reads them.
+pub(super) struct MaterialTable {
+    texture: glow::Texture,
+    data: Vec<f32>,
+    rows: usize,
+}
+
+impl MaterialTable {
+    /// A table for every geom of `model`, its object ids from `objects`.
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn new(
+        gl: &glow::Context,
+        model: &MjModel,
+        objects: &ObjectTable,
+    ) -> Result<Self, RenderError> {
+        let n = (model.ngeom() as usize).max(1);
+        let rows = n.div_ceil(SLOTS_PER_ROW);
+        let mut data = vec![0.0f32; rows * SLOTS_PER_ROW * TEXELS_PER_SLOT * 4];
+        for g in 0..model.ngeom() as usize {
+            let base = g * TEXELS_PER_SLOT * 4;
+            data[base..base + 4].copy_from_slice(&[0.5, 0.5, 0.5, 1.0]);
+            data[base + 7] = objects.object_of_geom(g).map_or(0.0, |o| o as f32 + 1.0);
+        }
+        unsafe {
+            let texture = gl.create_texture().map_err(context_error)?;
+            gl.active_texture(glow::TEXTURE0);
+            gl.bind_texture(glow::TEXTURE_2D, Some(texture));
+            for p in [glow::TEXTURE_MIN_FILTER, glow::TEXTURE_MAG_FILTER] {
+                gl.tex_parameter_i32(glow::TEXTURE_2D, p, glow::NEAREST as i32);
+            }
+            gl.tex_image_2d(
+                glow::TEXTURE_2D,
+                0,
+                glow::RGBA32F as i32,
+                (SLOTS_PER_ROW * TEXELS_PER_SLOT) as i32,
+                rows as i32,
+                0,
+                glow::RGBA,
+                glow::FLOAT,
+                glow::PixelUnpackData::Slice(None),
+            );
+            Ok(Self {
+                texture,
+                data,
+                rows,
+            })
+        }
+    }
+
+    /// Writes a scene geom's colour and material into its model geom's slot.
+    pub(super) fn set(&mut self, geom: &mjvGeom) {
+        let Some(g) = geoms::model_geom(geom) else {
+            return;
+        };
+        let base = g * TEXELS_PER_SLOT * 4;
+        if let Some(slot) = self.data.get_mut(base..base + 8) {
+            slot[..4].copy_from_slice(&geom.rgba);
+            slot[4] = geom.emission;
+            slot[5] = geom.specular;
+            slot[6] = geom.shininess * 128.0;
+        }
+    }
+
+    /// Uploads the table and binds it to texture unit 0.
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn upload(&self, gl: &glow::Context) {
+        let bytes: Vec<u8> = self.data.iter().flat_map(|x| x.to_ne_bytes()).collect();
+        unsafe {
+            gl.active_texture(glow::TEXTURE0);
+            gl.bind_texture(glow::TEXTURE_2D, Some(self.texture));
+            gl.tex_sub_image_2d(
+                glow::TEXTURE_2D,
+                0,
+                0,
+                0,
+                (SLOTS_PER_ROW * TEXELS_PER_SLOT) as i32,
+                self.rows as i32,
+                glow::RGBA,
+                glow::FLOAT,
+                glow::PixelUnpackData::Slice(Some(&bytes)),
+            );
+        }
+    }
+
+    /// Frees the texture.
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn delete(&self, gl: &glow::Context) {
+        unsafe { gl.delete_texture(self.texture) };
+    }
+}

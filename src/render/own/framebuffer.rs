@@ -1,0 +1,187 @@
+//! The offscreen framebuffer of the renderer of its own: colour (RGBA8), object id (R32I)
+//! and a 32-bit float depth buffer, written by one pass and read back into a
+//! [`CameraFrame`] (rows flipped to top first; depth in metres along the optical axis).
+
+use glow::HasContext;
+
+use crate::render::RenderError;
+use crate::render::frame::{CameraFrame, Passes};
+
+/// The framebuffer and its three attachments.
+pub(super) struct Framebuffer {
+    fbo: glow::Framebuffer,
+    width: i32,
+    height: i32,
+    rgba: Vec<u8>,
+    ids: Vec<u8>,
+    depth: Vec<u8>,
+}
+
+fn context_error(detail: String) -> RenderError {
+    RenderError::Context { detail }
+}
+
+impl Framebuffer {
+    /// A framebuffer of `width` × `height`, bound for drawing, both colour outputs enabled.
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn new(
+        gl: &glow::Context,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, RenderError> {
+        let (w, h) = (width as i32, height as i32);
+        unsafe {
+            let fbo = gl.create_framebuffer().map_err(context_error)?;
+            gl.bind_framebuffer(glow::FRAMEBUFFER, Some(fbo));
+            for (format, attachment) in [
+                (glow::RGBA8, glow::COLOR_ATTACHMENT0),
+                (glow::R32I, glow::COLOR_ATTACHMENT1),
+                (glow::DEPTH_COMPONENT32F, glow::DEPTH_ATTACHMENT),
+            ] {
+                let rb = gl.create_renderbuffer().map_err(context_error)?;
+                gl.bind_renderbuffer(glow::RENDERBUFFER, Some(rb));
+                gl.renderbuffer_storage(glow::RENDERBUFFER, format, w, h);
+                gl.framebuffer_renderbuffer(
+                    glow::FRAMEBUFFER,
+                    attachment,
+                    glow::RENDERBUFFER,
+                    Some(rb),
+                );
+            }
+            let status = gl.check_framebuffer_status(glow::FRAMEBUFFER);
+            if status != glow::FRAMEBUFFER_COMPLETE {
+                return Err(context_error(format!(
+                    "the renderer's framebuffer is incomplete (status {status:#x})"
+                )));
+            }
+            gl.draw_buffers(&[glow::COLOR_ATTACHMENT0, glow::COLOR_ATTACHMENT1]);
+            gl.viewport(0, 0, w, h);
+            let pixels = (width * height) as usize;
+            Ok(Self {
+                fbo,
+                width: w,
+                height: h,
+                rgba: vec![0; pixels * 4],
+                ids: vec![0; pixels * 4],
+                depth: vec![0; pixels * 4],
+            })
+        }
+    }
+
+    /// Width and height (px).
+    pub(super) fn size(&self) -> (i32, i32) {
+        (self.width, self.height)
+    }
+
+    /// Clears colour to black, ids to −1 (sky) and depth to 0 (the far end of reversed depth).
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn clear(&self, gl: &glow::Context) {
+        unsafe {
+            gl.bind_framebuffer(glow::FRAMEBUFFER, Some(self.fbo));
+            gl.viewport(0, 0, self.width, self.height);
+            gl.depth_mask(true);
+            gl.color_mask(true, true, true, true);
+            gl.clear_buffer_f32_slice(glow::COLOR, 0, &[0.0, 0.0, 0.0, 0.0]);
+            gl.clear_buffer_i32_slice(glow::COLOR, 1, &[-1, 0, 0, 0]);
+            gl.clear_buffer_f32_slice(glow::DEPTH, 0, &[0.0]);
+        }
+    }
+
+    /// Reads back what `passes` asks for. `object_of_id` maps a drawn id to the frame's
+    /// segmentation value; depth is converted with the clip range `near_m`..`far_m`.
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread, with this framebuffer drawn.
+    pub(super) unsafe fn read(
+        &mut self,
+        gl: &glow::Context,
+        passes: Passes,
+        near_m: f32,
+        far_m: f32,
+    ) -> CameraFrame {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let mut frame = CameraFrame {
+            width: self.width as u32,
+            height: self.height as u32,
+            ..CameraFrame::default()
+        };
+        unsafe {
+            gl.bind_framebuffer(glow::READ_FRAMEBUFFER, Some(self.fbo));
+            gl.pixel_store_i32(glow::PACK_ALIGNMENT, 1);
+            if passes.rgb {
+                gl.read_buffer(glow::COLOR_ATTACHMENT0);
+                gl.read_pixels(
+                    0,
+                    0,
+                    self.width,
+                    self.height,
+                    glow::RGBA,
+                    glow::UNSIGNED_BYTE,
+                    glow::PixelPackData::Slice(Some(&mut self.rgba)),
+                );
+                let mut rgb = Vec::with_capacity(w * h * 3);
+                for r in (0..h).rev() {
+                    for px in self.rgba[r * w * 4..(r + 1) * w * 4].chunks_exact(4) {
+                        rgb.extend_from_slice(&px[..3]);
+                    }
+                }
+                frame.rgb = rgb;
+            }
+            if passes.segmentation {
+                gl.read_buffer(glow::COLOR_ATTACHMENT1);
+                gl.read_pixels(
+                    0,
+                    0,
+                    self.width,
+                    self.height,
+                    glow::RED_INTEGER,
+                    glow::INT,
+                    glow::PixelPackData::Slice(Some(&mut self.ids)),
+                );
+                let mut ids = Vec::with_capacity(w * h);
+                for r in (0..h).rev() {
+                    for px in self.ids[r * w * 4..(r + 1) * w * 4].chunks_exact(4) {
+                        ids.push(i32::from_ne_bytes([px[0], px[1], px[2], px[3]]));
+                    }
+                }
+                frame.segmentation = ids;
+            }
+            if passes.depth {
+                gl.read_pixels(
+                    0,
+                    0,
+                    self.width,
+                    self.height,
+                    glow::DEPTH_COMPONENT,
+                    glow::FLOAT,
+                    glow::PixelPackData::Slice(Some(&mut self.depth)),
+                );
+                let mut depth = Vec::with_capacity(w * h);
+                for r in (0..h).rev() {
+                    for px in self.depth[r * w * 4..(r + 1) * w * 4].chunks_exact(4) {
+                        let reversed = f32::from_ne_bytes([px[0], px[1], px[2], px[3]]);
+                        // Reversed depth (1 at the near plane); MuJoCo's read-back gives
+                        // 1 − this, which the same conversion as its renderer's turns to metres.
+                        let d = 1.0 - reversed;
+                        depth.push(near_m / (1.0 - d * (1.0 - near_m / far_m)));
+                    }
+                }
+                frame.depth_m = depth;
+            }
+            gl.bind_framebuffer(glow::READ_FRAMEBUFFER, None);
+        }
+        frame
+    }
+
+    /// Frees the framebuffer (its renderbuffers go with the context).
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn delete(&self, gl: &glow::Context) {
+        unsafe { gl.delete_framebuffer(self.fbo) };
+    }
+}

@@ -1,0 +1,228 @@
+//! A renderer of its own over MuJoCo's model and scene (`--renderer own`): one pass per
+//! camera writes colour, object id and depth together (two render targets and a depth
+//! buffer), and the geoms that never move are drawn from one world-space buffer cut into
+//! tiles instead of one draw per geom. It draws what MuJoCo's classic renderer draws in the
+//! fast preset, the same way: MuJoCo's tessellation, projection (reversed depth), fixed
+//! pipeline lighting, fog, textured ground, skybox and transparency order. MuJoCo's renderer
+//! stays the reference (`tests/own_renderer.rs` holds the two together).
+
+mod buffers;
+mod framebuffer;
+mod geoms;
+mod program;
+mod scene_draw;
+mod shapes;
+mod textures;
+
+use std::collections::BTreeMap;
+
+use glow::HasContext;
+use mujoco_rs::prelude::*;
+
+use self::buffers::{MaterialTable, ShapeStore, StaticBatch};
+use self::framebuffer::Framebuffer;
+use self::program::{LightKind, Mode, Program};
+use self::textures::Textures;
+use super::RenderError;
+use super::egl_context::{self, HeadlessGl};
+use super::frame::{CameraFrame, Passes};
+use super::objects::ObjectTable;
+use super::preset::RenderConfig;
+use super::scene_view::SceneView;
+
+/// The GL side of the renderer of its own, on one thread's context.
+pub(crate) struct OwnTarget {
+    gl: glow::Context,
+    /// Programs by the kinds of the scene's lights, built when first needed.
+    programs: BTreeMap<(Mode, Vec<LightKind>), Program>,
+    framebuffer: Framebuffer,
+    shapes: ShapeStore,
+    batch: StaticBatch,
+    materials: MaterialTable,
+    textures: Textures,
+    model: MjModel,
+    multi_draw: Option<scene_draw::MultiDrawElements>,
+    near_m: f32,
+    far_m: f32,
+    headless: HeadlessGl,
+}
+
+impl Drop for OwnTarget {
+    fn drop(&mut self) {
+        let _one = egl_context::one_at_a_time();
+        if let Err(e) = self.headless.make_current() {
+            log::warn!("leaking the renderer's GL objects: {e}");
+            return;
+        }
+        // SAFETY: the context is current; each object is freed once.
+        unsafe {
+            self.framebuffer.delete(&self.gl);
+            self.shapes.buffer.delete(&self.gl);
+            self.batch.buffer.delete(&self.gl);
+            self.materials.delete(&self.gl);
+            self.textures.delete(&self.gl);
+            for program in self.programs.values() {
+                self.gl.delete_program(program.program);
+            }
+        }
+    }
+}
+
+type ClipControl = unsafe extern "system" fn(u32, u32);
+
+impl OwnTarget {
+    /// Opens a GL context on this thread and uploads `render_model`'s shapes, static geoms
+    /// and textures.
+    ///
+    /// # Errors
+    /// [`RenderError::NoEgl`] without a context; [`RenderError::Context`] when the driver
+    /// lacks what the renderer needs (GLSL 3.30, integer render targets).
+    pub(crate) fn new(
+        render_model: &MjModel,
+        config: RenderConfig,
+        objects: &ObjectTable,
+    ) -> Result<Self, RenderError> {
+        let headless = HeadlessGl::open()?;
+        let _one = egl_context::one_at_a_time();
+        // SAFETY: the context was just made current on this thread; the loader gives its
+        // functions.
+        let gl = unsafe { glow::Context::from_loader_function_cstr(|s| headless.proc_address(s)) };
+        let clip = headless.proc_address(c"glClipControl");
+        if clip.is_null() {
+            return Err(RenderError::Context {
+                detail: "the renderer of its own needs glClipControl (OpenGL 4.5)".into(),
+            });
+        }
+        // SAFETY: a non-null address of glClipControl, whose signature this is.
+        unsafe {
+            let clip: ClipControl = std::mem::transmute(clip);
+            clip(glow::LOWER_LEFT, glow::ZERO_TO_ONE);
+        }
+        let multi = headless.proc_address(c"glMultiDrawElements");
+        // SAFETY: a non-null address of glMultiDrawElements, whose signature this is.
+        let multi_draw = (!multi.is_null())
+            .then(|| unsafe { std::mem::transmute::<_, scene_draw::MultiDrawElements>(multi) });
+        let scene_geoms = every_geom(render_model);
+        // SAFETY: the context is current on this thread for every call below.
+        let (framebuffer, shapes, batch, materials, textures) = unsafe {
+            (
+                Framebuffer::new(&gl, config.width, config.height)?,
+                ShapeStore::new(&gl, render_model)?,
+                StaticBatch::new(&gl, render_model, &scene_geoms)?,
+                MaterialTable::new(&gl, render_model, objects)?,
+                Textures::new(&gl, render_model)?,
+            )
+        };
+        let extent = render_model.stat().extent as f32;
+        let map = &render_model.vis().map;
+        Ok(Self {
+            near_m: map.znear * extent,
+            far_m: map.zfar * extent,
+            gl,
+            programs: BTreeMap::new(),
+            framebuffer,
+            shapes,
+            batch,
+            materials,
+            textures,
+            model: render_model.clone(),
+            multi_draw,
+            headless,
+        })
+    }
+
+    /// The EGL device in use.
+    pub(crate) fn device(&self) -> &str {
+        self.headless.device()
+    }
+
+    /// Near and far clipping distances (m).
+    pub(crate) fn clip_range_m(&self) -> (f32, f32) {
+        (self.near_m, self.far_m)
+    }
+
+    /// Draws `view` (updated for its camera) in one pass and reads back what `passes` asks for.
+    ///
+    /// # Errors
+    /// [`RenderError::Context`] when GL fails.
+    pub(crate) fn draw(
+        &mut self,
+        view: &SceneView,
+        objects: &ObjectTable,
+        passes: Passes,
+    ) -> Result<CameraFrame, RenderError> {
+        let _drawing = egl_context::drawing();
+        self.headless.make_current()?;
+        let scene = view.scene().ffi();
+        let aspect = self.config_aspect();
+        let kinds = scene_draw::light_kinds(scene);
+        for mode in Mode::ALL {
+            let key = (mode, kinds.clone());
+            if !self.programs.contains_key(&key) {
+                // SAFETY: the context is current on this thread.
+                let program = unsafe { Program::new(&self.gl, mode, &kinds)? };
+                self.programs.insert(key, program);
+            }
+        }
+        let program = |mode: Mode| self.programs.get(&(mode, kinds.clone()));
+        let (Some(lit), Some(textured), Some(sky), Some(unlit)) = (
+            program(Mode::Lit),
+            program(Mode::LitTextured),
+            program(Mode::Sky),
+            program(Mode::Unlit),
+        ) else {
+            return Err(RenderError::Context {
+                detail: "the renderer's programs are missing".into(),
+            });
+        };
+        // SAFETY: the context is current on this thread; the scene is one MuJoCo updated.
+        unsafe {
+            self.framebuffer.clear(&self.gl);
+            scene_draw::draw(
+                &scene_draw::Gpu {
+                    gl: &self.gl,
+                    programs: [lit, textured, sky, unlit],
+                    shapes: &self.shapes,
+                    batch: &self.batch,
+                    textures: &self.textures,
+                    model: &self.model,
+                    objects,
+                    multi_draw: self.multi_draw,
+                },
+                &mut self.materials,
+                scene,
+                aspect,
+            );
+            let error = self.gl.get_error();
+            if error != glow::NO_ERROR {
+                return Err(RenderError::Context {
+                    detail: format!("the renderer of its own: GL error {error:#x}"),
+                });
+            }
+            let _read_back = egl_context::reading_back();
+            Ok(self
+                .framebuffer
+                .read(&self.gl, passes, self.near_m, self.far_m))
+        }
+    }
+
+    fn config_aspect(&self) -> f32 {
+        let (w, h) = self.framebuffer.size();
+        w as f32 / h as f32
+    }
+}
+
+/// Every geom of the model as MuJoCo's scene holds it, in its initial state (for the static
+/// batch: the geoms that never move are where they start).
+fn every_geom(model: &MjModel) -> Vec<mujoco_rs::mujoco_c::mjvGeom> {
+    let mut data = MjData::new(model);
+    data.forward();
+    let mut scene = MjvScene::new(model, model.ngeom() as usize + 100);
+    let option = MjvOption {
+        sitegroup: [0; 6],
+        ..MjvOption::default()
+    };
+    let mut camera = MjvCamera::default();
+    scene.update(&mut data, &option, &MjvPerturb::default(), &mut camera);
+    scene.geoms().to_vec()
+}
