@@ -130,6 +130,7 @@ fn quality_preset_and_other_resolutions_render() {
         height: 120,
         preset: RenderPreset::Quality,
         lod: None,
+        renderer: Default::default(),
     };
     let mut renderer = CameraRenderer::new(sim.model(), config).expect("EGL context");
     let front = sim.ego().cameras[1];
@@ -158,6 +159,7 @@ fn bad_requests_are_errors() {
         height: 240,
         preset: RenderPreset::Fast,
         lod: None,
+        renderer: Default::default(),
     };
     assert!(matches!(
         CameraRenderer::new(sim.model(), zero),
@@ -186,6 +188,7 @@ fn renderers_on_many_threads_at_once_agree_and_do_not_crash() {
         height: 72,
         preset: RenderPreset::Fast,
         lod: None,
+        renderer: Default::default(),
     };
     let alone = {
         let mut sim = sim_before_pedestrian();

@@ -49,7 +49,7 @@ fn vertex(pos: [f32; 3], normal: [f32; 3]) -> Vertex {
 }
 
 fn quad(out: &mut Vec<Vertex>, q: [Vertex; 4]) {
-    out.extend_from_slice(&[q[0], q[1], q[2], q[0], q[2], q[3]]);
+    out.extend_from_slice(&[q[0], q[1], q[3], q[1], q[2], q[3]]);
 }
 
 fn azimuth(j: i32, slices: i32) -> (f32, f32) {
