@@ -8,3 +8,4 @@ pub mod python;
 pub mod rrd;
 pub mod schema_random;
 pub mod suites;
+pub mod views;

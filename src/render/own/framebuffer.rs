@@ -38,7 +38,7 @@ impl Framebuffer {
             for (format, attachment) in [
                 (glow::RGBA8, glow::COLOR_ATTACHMENT0),
                 (glow::R32I, glow::COLOR_ATTACHMENT1),
-                (glow::DEPTH_COMPONENT32F, glow::DEPTH_ATTACHMENT),
+                (glow::DEPTH24_STENCIL8, glow::DEPTH_STENCIL_ATTACHMENT),
             ] {
                 let rb = gl.create_renderbuffer().map_err(context_error)?;
                 gl.bind_renderbuffer(glow::RENDERBUFFER, Some(rb));
