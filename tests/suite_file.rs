@@ -4,6 +4,7 @@
 //! hashes are stable (the same whatever the episode's position) and change with any setting;
 //! shards cover every episode exactly once, evenly by expected cost; the schema is printed.
 
+use rco::render::Renderer;
 use rco::suite::{self, Shard, Suite};
 
 const TINY: &str = r#"
@@ -127,6 +128,17 @@ fn ids_and_hashes_are_stable_and_follow_the_settings() {
         assert_eq!(lod.map(|b| b.px()), Some(0.5), "{}", y.id);
         assert_eq!(x.run_config().expect("a run").render.lod, None);
     }
+    // The renderer draws the cameras too: every hash, and each episode's run.
+    let own = suite::expand(
+        &Suite::parse(&format!("{TINY}\n[run]\nrenderer = \"own\"\n"), "tiny.toml", None)
+            .expect("parses"),
+    )
+    .expect("expands");
+    for (x, y) in a.iter().zip(&own) {
+        assert_ne!(x.hash, y.hash, "{}", x.id);
+        assert_eq!(y.run_config().expect("a run").render.renderer, Renderer::Own);
+        assert_eq!(x.run_config().expect("a run").render.renderer, Renderer::Mujoco);
+    }
 }
 
 #[test]
@@ -166,6 +178,8 @@ fn bad_files_are_errors_naming_the_key() {
     assert!(route.to_string().contains("nowhere_9"), "{route}");
     let lod = error_of(&format!("{TINY}\n[run]\nlod_px = 0.0\n"));
     assert!(lod.contains("run.lod_px"), "{lod}");
+    let renderer = error_of(&format!("{TINY}\n[run]\nrenderer = \"wgpu\"\n"));
+    assert!(renderer.contains("wgpu"), "{renderer}");
     let unknown_suite = Suite::load("tabel1").expect_err("no such suite");
     assert!(
         unknown_suite.to_string().contains("table1"),

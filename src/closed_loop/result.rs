@@ -133,6 +133,9 @@ pub struct RunResult {
     /// coarse twins (`--lod-px`); absent when off.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lod_px: Option<f32>,
+    /// Which renderer drew the cameras (`--renderer`); absent for MuJoCo's, the default.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub renderer: Option<&'static str>,
     /// Whether game time ended the route: `none` (unlimited) or `leaderboard`.
     pub route_timeout: &'static str,
     /// The leaderboard record.
@@ -334,6 +337,7 @@ pub(super) fn score(
         },
         map_priors: config.map_priors.key(),
         lod_px: config.render.lod.map(LodBudget::px),
+        renderer: (!config.render.renderer.is_mujoco()).then(|| config.render.renderer.label()),
         route_timeout: config.route_timeout.key(),
         rco: rco.map(|r| RcoReport::of(r, progress_m)),
         record: Some(record),
@@ -354,6 +358,7 @@ pub fn bench_report(result: &RunResult, config: &RunConfig) -> serde_json::Value
         "width": config.render.width,
         "height": config.render.height,
         "lod_px": config.render.lod.map(LodBudget::px),
+        "renderer": config.render.renderer.label(),
         "freed_memory": crate::memory::freed_memory_setting(),
         "game_time_s": result.game_time_s,
         "wall_time_s": result.wall_time_s,

@@ -79,7 +79,18 @@ impl RenderPreset {
 }
 
 /// Which renderer draws the cameras.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    clap::ValueEnum,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Renderer {
     /// MuJoCo's own renderer: a colour pass and a segmentation pass per camera, one draw

@@ -143,6 +143,7 @@ impl Episode {
             route_timeout: s.route_timeout,
             render: RenderConfig {
                 lod,
+                renderer: s.renderer.unwrap_or_default(),
                 ..RenderConfig::default()
             },
             ..Default::default()

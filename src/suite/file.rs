@@ -15,7 +15,7 @@ use super::SuiteError;
 use crate::closed_loop::ReasonerKind;
 use crate::deficit::{DeficitClass, DeficitFill, DeficitPattern};
 use crate::metrics::monitor::RouteTimeout;
-use crate::render::LodBudget;
+use crate::render::{LodBudget, Renderer};
 use crate::traffic::Density;
 
 /// The built-in suites: name and text (`suites/<name>.toml`).
@@ -250,6 +250,10 @@ pub struct RunSettings {
     /// their outline by at most this many pixels (`rco run --lod-px`; default: off).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lod_px: Option<f32>,
+    /// Which renderer draws the cameras: `mujoco` (the default) or `own` (`rco run
+    /// --renderer`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub renderer: Option<Renderer>,
 }
 
 /// A suite file read and checked, with where it came from.

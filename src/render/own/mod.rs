@@ -103,6 +103,7 @@ impl OwnTarget {
         let multi_draw = (!multi.is_null())
             .then(|| unsafe { std::mem::transmute::<_, scene_draw::MultiDrawElements>(multi) });
         let scene_geoms = every_geom(render_model);
+        warn_of_undrawn(render_model, &scene_geoms);
         // SAFETY: the context is current on this thread for every call below.
         let (framebuffer, shapes, batch, materials, textures) = unsafe {
             (
@@ -225,4 +226,41 @@ fn every_geom(model: &MjModel) -> Vec<mujoco_rs::mujoco_c::mjvGeom> {
     let mut camera = MjvCamera::default();
     scene.update(&mut data, &option, &MjvPerturb::default(), &mut camera);
     scene.geoms().to_vec()
+}
+
+/// Warns once per renderer of what in the model this renderer leaves out (height fields,
+/// signed-distance fields, point and image lights), so that a user's world drawn without
+/// them is not silent.
+fn warn_of_undrawn(model: &MjModel, scene_geoms: &[mujoco_rs::mujoco_c::mjvGeom]) {
+    let undrawn: Vec<String> = scene_geoms
+        .iter()
+        .filter(|g| {
+            g.type_ == MjtGeom::mjGEOM_HFIELD as i32 || g.type_ == MjtGeom::mjGEOM_SDF as i32
+        })
+        .filter_map(geoms::model_geom)
+        .map(|id| {
+            model
+                .id_to_name(MjtObjBase::mjOBJ_GEOM, id)
+                .map_or_else(|| format!("geom {id}"), str::to_owned)
+        })
+        .collect();
+    let other_lights = model
+        .light_type()
+        .iter()
+        .filter(|&&t| t != MjtLightType::mjLIGHT_SPOT && t != MjtLightType::mjLIGHT_DIRECTIONAL)
+        .count();
+    if other_lights > 0 {
+        log::warn!(
+            "the renderer of its own draws spot and directional lights only: {other_lights} \
+             point or image light(s) left out; use --renderer mujoco for this world"
+        );
+    }
+    if !undrawn.is_empty() {
+        log::warn!(
+            "the renderer of its own does not draw height fields or SDF geoms: {} left out \
+             ({}); use --renderer mujoco for this world",
+            undrawn.len(),
+            undrawn.join(", ")
+        );
+    }
 }
