@@ -130,14 +130,24 @@ fn ids_and_hashes_are_stable_and_follow_the_settings() {
     }
     // The renderer draws the cameras too: every hash, and each episode's run.
     let own = suite::expand(
-        &Suite::parse(&format!("{TINY}\n[run]\nrenderer = \"own\"\n"), "tiny.toml", None)
-            .expect("parses"),
+        &Suite::parse(
+            &format!("{TINY}\n[run]\nrenderer = \"own\"\n"),
+            "tiny.toml",
+            None,
+        )
+        .expect("parses"),
     )
     .expect("expands");
     for (x, y) in a.iter().zip(&own) {
         assert_ne!(x.hash, y.hash, "{}", x.id);
-        assert_eq!(y.run_config().expect("a run").render.renderer, Renderer::Own);
-        assert_eq!(x.run_config().expect("a run").render.renderer, Renderer::Mujoco);
+        assert_eq!(
+            y.run_config().expect("a run").render.renderer,
+            Renderer::Own
+        );
+        assert_eq!(
+            x.run_config().expect("a run").render.renderer,
+            Renderer::Mujoco
+        );
     }
 }
 

@@ -130,12 +130,12 @@ pub(super) fn texgen(model: &MjModel, geom: &mjvGeom) -> ([f32; 4], [f32; 4]) {
         .copied()
         .unwrap_or_default();
     let mut scl = geom.texrepeat;
-    for k in 0..2 {
-        if geom.dataid >= 0 && geom.size[k] > 0.0 {
-            scl[k] /= geom.size[k].max(1e-15);
+    for (s, &size) in scl.iter_mut().zip(&geom.size[..2]) {
+        if geom.dataid >= 0 && size > 0.0 {
+            *s /= size.max(1e-15);
         }
-        if uniform && geom.size[k] > 0.0 {
-            scl[k] *= geom.size[k];
+        if uniform && size > 0.0 {
+            *s *= size;
         }
     }
     (
