@@ -2,8 +2,10 @@
 //! every built-in town, at poses facing a stop sign and along two lanes with people and
 //! cyclists placed in sight, under six weather and daylight pairs (fog, rain, night with the
 //! car's spot lights), the two draw the same objects on the same pixels, the same depth and
-//! the same colours (lamps included) within the rounding of one pixel edge; and closed-loop
-//! episodes on the mechanism fixtures make the same decisions with either.
+//! the same colours (lamps included) within the rounding of one pixel edge, with levels of
+//! detail too (the static batch then draws far trees as their coarse twins, as MuJoCo's
+//! scene does); and closed-loop episodes on the mechanism fixtures make the same decisions
+//! with either.
 
 use rco::agent::AgentKind;
 use rco::closed_loop::run;
@@ -11,7 +13,8 @@ use rco::deficit::DeficitClass;
 use rco::kinds::ObjectClass;
 use rco::kinds::atmosphere::{Atmosphere, Daylight, Weather};
 use rco::render::{
-    CameraFrame, CameraRenderer, ObjectTable, Passes, RenderConfig, RenderPreset, Renderer,
+    CameraFrame, CameraRenderer, LodBudget, ObjectTable, Passes, RenderConfig, RenderPreset,
+    Renderer,
 };
 use rco::sim::Simulation;
 use rco::town::{ActorPool, Town};
@@ -158,6 +161,95 @@ fn the_own_renderer_draws_what_mujocos_draws_on_every_town() {
     assert!(views >= 30, "{views} views");
     assert!(lamps > 0, "no traffic light was in view");
     assert!(people > 1000, "{people} pixels of people and cyclists");
+}
+
+/// Whether pixel object `id` is a person or a cyclist.
+fn is_person(table: &ObjectTable, id: i32) -> bool {
+    matches!(
+        table.class_of_pixel(id),
+        ObjectClass::Pedestrian | ObjectClass::Bicycle
+    )
+}
+
+#[test]
+fn with_levels_of_detail_the_static_batch_draws_far_meshes_as_their_twins() {
+    let pool = ActorPool {
+        vehicles: 0,
+        pedestrians: PEOPLE_AHEAD_LEFT.len(),
+        bicycles: BICYCLES_AHEAD_LEFT.len(),
+    };
+    let lod = Some(LodBudget::new(0.5).expect("a budget"));
+    let (mut views, mut coarsened) = (0, 0);
+    // The tree-lined towns, where far crowns and trunks have coarse twins.
+    for town_name in ["suburb", "hillside"] {
+        let town = Town::load(town_name).expect("a built-in town");
+        let atmosphere = Atmosphere::new(Weather::Clear, Daylight::Noon);
+        let source = town.compile(&atmosphere, pool, 1);
+        let mut sim =
+            Simulation::new(source.load().expect("loads"), atmosphere.road_mu).expect("binds");
+        let reference_config = RenderConfig {
+            lod,
+            ..RenderConfig::default()
+        };
+        let mut reference = CameraRenderer::new(sim.model(), reference_config).expect("EGL");
+        let mut own = CameraRenderer::new(sim.model(), RenderConfig { lod, ..OWN }).expect("own");
+        let mut full = CameraRenderer::new(sim.model(), OWN).expect("own, full detail");
+        let mut reference_full =
+            CameraRenderer::new(sim.model(), RenderConfig::default()).expect("EGL, full detail");
+        for pose in poses(&sim, &town) {
+            stage(&mut sim, &pose);
+            for (cam, &c) in sim.ego().cameras.clone().iter().enumerate() {
+                let a = reference
+                    .render(sim.data_mut(), c, Passes::ALL)
+                    .expect("renders");
+                let b = own.render(sim.data_mut(), c, Passes::ALL).expect("renders");
+                let f = full
+                    .render(sim.data_mut(), c, Passes::ALL)
+                    .expect("renders");
+                let g = reference_full
+                    .render(sim.data_mut(), c, Passes::ALL)
+                    .expect("renders");
+                // What the two renderers differ by at full detail: the levels of detail may
+                // not add to their colours' difference.
+                let at_full = compare(
+                    (&g, reference_full.objects()),
+                    (&f, full.objects()),
+                    f32::INFINITY,
+                );
+                let d = compare(
+                    (&a, reference.objects()),
+                    (&b, own.objects()),
+                    f32::INFINITY,
+                );
+                // Pixels the coarse twins of static meshes moved: the object differs from
+                // the full-detail image and neither side is a person or cyclist (those move,
+                // and were drawn coarse before the static batch was).
+                let moved = b
+                    .segmentation
+                    .iter()
+                    .zip(&f.segmentation)
+                    .filter(|&(&x, &y)| {
+                        x != y && !is_person(own.objects(), x) && !is_person(own.objects(), y)
+                    })
+                    .count();
+                eprintln!(
+                    "{town_name} camera {cam}: {d:?} ({at_full:?} at full detail), {moved} static \
+                     pixels coarsened"
+                );
+                views += 1;
+                coarsened += moved;
+                assert!(d.object_pixels <= 12, "{town_name} camera {cam}: {d:?}");
+                assert!(d.worst_object.0 <= 12, "{town_name} camera {cam}: {d:?}");
+                assert!(
+                    d.colour_pixels <= at_full.colour_pixels + 12,
+                    "{town_name} camera {cam}: {d:?}, {at_full:?} at full detail"
+                );
+                assert!(d.mean_colour <= 0.05, "{town_name} camera {cam}: {d:?}");
+            }
+        }
+    }
+    assert!(views >= 9, "{views} views");
+    assert!(coarsened > 0, "no static mesh was drawn as its coarse twin");
 }
 
 #[test]

@@ -32,6 +32,25 @@ impl LevelsOfDetail {
     /// deviation that is not a positive number, declares none, with a warning: the mesh is
     /// then always drawn as it is.
     pub(crate) fn of_model(model: &MjModel) -> Self {
+        Self::read(model, true)
+    }
+
+    /// The twins `model` declares, as [`Self::of_model`] reads them but without its warnings
+    /// (for a second reader of a model the scene has already read).
+    pub(crate) fn of_model_quietly(model: &MjModel) -> Self {
+        Self::read(model, false)
+    }
+
+    /// The coarse twin of mesh `mesh`, if it has one.
+    pub(crate) fn far_mesh(&self, mesh: usize) -> Option<usize> {
+        self.twins
+            .get(mesh)
+            .copied()
+            .flatten()
+            .and_then(|t| usize::try_from(t.far_mesh).ok())
+    }
+
+    fn read(model: &MjModel, warn: bool) -> Self {
         let nmesh = model.nmesh().max(0) as usize;
         let mut twins = vec![None; nmesh];
         let (adr, data) = (model.numeric_adr(), model.numeric_data());
@@ -58,10 +77,11 @@ impl LevelsOfDetail {
                         deviation_m,
                     });
                 }
-                _ => log::warn!(
+                _ if warn => log::warn!(
                     "{LOD_NUMERIC_PREFIX}{mesh}: needs meshes `{mesh}` and `{far_name}` and a \
                      positive deviation; `{mesh}` is drawn as it is"
                 ),
+                _ => {}
             }
         }
         Self { twins }
@@ -192,6 +212,9 @@ mod tests {
         let good = LevelsOfDetail::of_model(&model("NUMERICS"));
         let ball = 0;
         assert_eq!(good.twins[ball].map(|t| t.far_mesh), Some(1));
+        assert_eq!(good.far_mesh(ball), Some(1));
+        assert_eq!(good.far_mesh(1), None, "the twin has no twin of its own");
+        assert_eq!(good.far_mesh(7), None, "no such mesh");
         assert!(!good.is_empty());
         for bad in [
             r#"<numeric name="rco_lod_ball" data="0"/>"#,

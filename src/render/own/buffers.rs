@@ -1,7 +1,8 @@
 //! The renderer's GL buffers: every shape once in its own frame (drawn with a matrix per
-//! geom), the static batch (the geoms that never move, baked into world coordinates and cut
-//! into tiles that are culled as a whole), and the material table the shader reads each
-//! geom's colour, material and object id from.
+//! geom), the static batch (the geoms that never move, baked into world coordinates, one
+//! piece per geom culled on its own, and a second piece for a mesh with a coarse twin when
+//! levels of detail are on), and the material table the shader reads each geom's colour,
+//! material and object id from.
 
 use std::collections::BTreeMap;
 
@@ -13,6 +14,7 @@ use mujoco_rs::prelude::*;
 use super::geoms;
 use super::shapes::{self, ShapeKey, VERTEX_FLOATS, Vertex};
 use crate::render::RenderError;
+use crate::render::lod::LevelsOfDetail;
 use crate::render::objects::ObjectTable;
 
 fn context_error(detail: String) -> RenderError {
@@ -176,13 +178,25 @@ impl ShapeStore {
     }
 }
 
-/// One geom in the static batch: its run of indices and a sphere around them.
+/// When a piece of the static batch is drawn (when in view).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Shows {
+    /// Every frame.
+    Always,
+    /// When the scene draws model geom `geom` as mesh `mesh`: a mesh with a coarse twin,
+    /// and the twin, of which the levels of detail pick one per frame.
+    AsMesh { geom: usize, mesh: usize },
+}
+
+/// One geom in the static batch: its run of indices, a sphere around them and when it is
+/// drawn.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Piece {
     pub(super) first: i32,
     pub(super) count: i32,
     pub(super) centre: [f32; 3],
     pub(super) radius: f32,
+    pub(super) shows: Shows,
 }
 
 /// The geoms that never move, in world coordinates, neighbours near each other in the buffer.
@@ -191,14 +205,21 @@ pub(super) struct StaticBatch {
     pub(super) pieces: Vec<Piece>,
     /// By model geom: whether the batch draws it.
     pub(super) batched: Vec<bool>,
+    /// By model geom: the mesh a batched mesh with a coarse twin is drawn as unless the
+    /// scene says otherwise; `None` for every other geom.
+    twinned: Vec<Option<usize>>,
 }
+
+/// A geom's triangles in world coordinates and when they are drawn.
+type BakedGeom = (Shows, Vec<Vertex>);
 
 /// The side of the squares the batch's geoms are ordered by (m).
 const TILE_M: f32 = 40.0;
 
 impl StaticBatch {
     /// Bakes `geoms` (a scene of the model, every geom in it) where they never move, are
-    /// opaque and untextured.
+    /// opaque and untextured; with `twins` (levels of detail on), a batched mesh with a
+    /// coarse twin is baked twice, as itself and as its twin.
     ///
     /// # Safety
     /// `gl`'s context must be current on this thread.
@@ -206,9 +227,11 @@ impl StaticBatch {
         gl: &glow::Context,
         model: &MjModel,
         scene_geoms: &[mjvGeom],
+        twins: Option<&LevelsOfDetail>,
     ) -> Result<Self, RenderError> {
         let mut batched = vec![false; model.ngeom() as usize];
-        let mut by_tile: BTreeMap<(i64, i64), Vec<Vec<Vertex>>> = BTreeMap::new();
+        let mut twinned = vec![None; model.ngeom() as usize];
+        let mut by_tile: BTreeMap<(i64, i64), Vec<BakedGeom>> = BTreeMap::new();
         for geom in scene_geoms {
             let Some(g) = geoms::model_geom(geom) else {
                 continue;
@@ -217,8 +240,7 @@ impl StaticBatch {
                 && geom.type_ != MjtGeom::mjGEOM_PLANE as i32
                 && geoms::texture_2d(model, geom).is_none()
                 && geoms::never_moves(model, g);
-            let parts = geoms::parts(geom);
-            if !bakeable || parts.is_empty() || batched.get(g).is_none_or(|&b| b) {
+            if !bakeable || geoms::parts(geom).is_empty() || batched.get(g).is_none_or(|&b| b) {
                 continue;
             }
             batched[g] = true;
@@ -226,15 +248,30 @@ impl StaticBatch {
                 (geom.pos[0] / TILE_M).floor() as i64,
                 (geom.pos[1] / TILE_M).floor() as i64,
             );
-            let mut out = Vec::new();
-            for (shape, m) in parts {
-                bake(&mut out, &shapes::triangles(model, shape), &m, g);
+            let tile = by_tile.entry(key).or_default();
+            match mesh_and_twin(geom, twins) {
+                Some((near, far)) => {
+                    twinned[g] = Some(near);
+                    let mut coarse = geom.clone();
+                    coarse.dataid = 2 * far as i32 + geom.dataid % 2;
+                    tile.push((
+                        Shows::AsMesh {
+                            geom: g,
+                            mesh: near,
+                        },
+                        baked(model, geom, g),
+                    ));
+                    tile.push((
+                        Shows::AsMesh { geom: g, mesh: far },
+                        baked(model, &coarse, g),
+                    ));
+                }
+                None => tile.push((Shows::Always, baked(model, geom, g))),
             }
-            by_tile.entry(key).or_default().push(out);
         }
         let mut all = Indexed::default();
         let mut pieces = Vec::new();
-        for vertices in by_tile.into_values().flatten() {
+        for (shows, vertices) in by_tile.into_values().flatten() {
             let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
             for v in &vertices {
                 lo = lo.min(Vec3::from(v.pos));
@@ -245,6 +282,7 @@ impl StaticBatch {
                 count: vertices.len() as i32,
                 centre: ((lo + hi) * 0.5).into(),
                 radius: (hi - lo).length() * 0.5,
+                shows,
             });
             all.extend(&vertices);
         }
@@ -252,8 +290,55 @@ impl StaticBatch {
             buffer: unsafe { VertexBuffer::new(gl, &all)? },
             pieces,
             batched,
+            twinned,
         })
     }
+
+    /// By model geom, the mesh each batched mesh with a coarse twin is drawn as in `scene`
+    /// (after the levels of detail chose); `None` for every other geom.
+    pub(super) fn meshes_drawn(&self, scene: &[mjvGeom]) -> Vec<Option<usize>> {
+        let mut drawn = self.twinned.clone();
+        if drawn.iter().all(Option::is_none) {
+            return drawn;
+        }
+        for geom in scene {
+            let Some(g) = geoms::model_geom(geom) else {
+                continue;
+            };
+            if let (Some(slot @ Some(_)), Ok(id)) = (drawn.get_mut(g), usize::try_from(geom.dataid))
+            {
+                *slot = Some(id / 2);
+            }
+        }
+        drawn
+    }
+}
+
+/// Whether `piece` is drawn where the scene draws its twinned meshes as `drawn`
+/// ([`StaticBatch::meshes_drawn`]).
+pub(super) fn shown(piece: &Piece, drawn: &[Option<usize>]) -> bool {
+    match piece.shows {
+        Shows::Always => true,
+        Shows::AsMesh { geom, mesh } => drawn.get(geom).copied().flatten() == Some(mesh),
+    }
+}
+
+/// A mesh geom's mesh and its coarse twin, when `twins` has one for it.
+fn mesh_and_twin(geom: &mjvGeom, twins: Option<&LevelsOfDetail>) -> Option<(usize, usize)> {
+    if geom.type_ != MjtGeom::mjGEOM_MESH as i32 {
+        return None;
+    }
+    let near = usize::try_from(geom.dataid).ok()? / 2;
+    Some((near, twins?.far_mesh(near)?))
+}
+
+/// Geom `geom` (model geom `slot`) in world coordinates.
+fn baked(model: &MjModel, geom: &mjvGeom, slot: usize) -> Vec<Vertex> {
+    let mut out = Vec::new();
+    for (shape, m) in geoms::parts(geom) {
+        bake(&mut out, &shapes::triangles(model, shape), &m, slot);
+    }
+    out
 }
 
 fn bake(out: &mut Vec<Vertex>, local: &[Vertex], m: &Mat4, slot: usize) {

@@ -26,6 +26,7 @@ use self::textures::Textures;
 use super::RenderError;
 use super::egl_context::{self, HeadlessGl};
 use super::frame::{CameraFrame, Passes};
+use super::lod::LevelsOfDetail;
 use super::objects::ObjectTable;
 use super::preset::RenderConfig;
 use super::scene_view::SceneView;
@@ -104,12 +105,16 @@ impl OwnTarget {
             .then(|| unsafe { std::mem::transmute::<_, scene_draw::MultiDrawElements>(multi) });
         let scene_geoms = every_geom(render_model);
         warn_of_undrawn(render_model, &scene_geoms);
+        // With levels of detail on, the static meshes with coarse twins are baked twice.
+        let twins = config
+            .lod
+            .map(|_| LevelsOfDetail::of_model_quietly(render_model));
         // SAFETY: the context is current on this thread for every call below.
         let (framebuffer, shapes, batch, materials, textures) = unsafe {
             (
                 Framebuffer::new(&gl, config.width, config.height)?,
                 ShapeStore::new(&gl, render_model)?,
-                StaticBatch::new(&gl, render_model, &scene_geoms)?,
+                StaticBatch::new(&gl, render_model, &scene_geoms, twins.as_ref())?,
                 MaterialTable::new(&gl, render_model, objects)?,
                 Textures::new(&gl, render_model)?,
             )

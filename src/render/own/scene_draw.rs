@@ -8,7 +8,7 @@ use glow::HasContext;
 use mujoco_rs::mujoco_c::{mjv_averageCamera, mjvGeom, mjvScene};
 use mujoco_rs::prelude::*;
 
-use super::buffers::{MaterialTable, ShapeStore, StaticBatch};
+use super::buffers::{self, MaterialTable, ShapeStore, StaticBatch};
 use super::geoms;
 use super::program::{LightKind, MAX_LIGHTS, Mode, Program};
 use super::shapes::ShapeKey;
@@ -183,8 +183,11 @@ pub(super) unsafe fn draw(gpu: &Gpu, materials: &mut MaterialTable, scene: &mjvS
         gl.bind_vertex_array(Some(gpu.batch.buffer.vao));
         let frustum = Frustum::of_camera(&cam, aspect);
         let (mut firsts, mut counts) = (Vec::new(), Vec::<i32>::new());
+        let drawn = gpu.batch.meshes_drawn(geoms);
         for piece in &gpu.batch.pieces {
-            if frustum.is_some_and(|f| f.excludes_sphere(piece.centre, piece.radius)) {
+            if !buffers::shown(piece, &drawn)
+                || frustum.is_some_and(|f| f.excludes_sphere(piece.centre, piece.radius))
+            {
                 continue;
             }
             match (firsts.last(), counts.last_mut()) {
