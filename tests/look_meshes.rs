@@ -16,10 +16,10 @@ use rco::kinds::atmosphere::{Atmosphere, Daylight, Weather};
 use rco::render::{CameraRenderer, LodBudget, Passes, RenderConfig};
 use rco::sim::Simulation;
 use rco::sim::mjcf::MjcfSource;
-use rco::town::{ActorPool, Town};
+use rco::town::Town;
 
 mod support;
-use support::views::{BICYCLES_AHEAD_LEFT, PEOPLE_AHEAD_LEFT, compare, object_name, poses, stage};
+use support::views::{compare, object_name, poses, stage, staged_actors};
 
 /// The meshes drawn in the place of MuJoCo's shapes.
 const LOOK_MESHES: [&str; 6] = [
@@ -102,11 +102,7 @@ struct Seen {
 
 #[test]
 fn look_meshes_cover_the_pixels_of_mujocos_own_shapes() {
-    let pool = ActorPool {
-        vehicles: 0,
-        pedestrians: PEOPLE_AHEAD_LEFT.len(),
-        bicycles: BICYCLES_AHEAD_LEFT.len(),
-    };
+    let pool = staged_actors();
     let lights = [
         (Weather::Clear, Daylight::Noon),
         (Weather::Cloudy, Daylight::Sunset),
@@ -180,11 +176,7 @@ fn look_meshes_cover_the_pixels_of_mujocos_own_shapes() {
 
 #[test]
 fn far_meshes_drawn_coarse_move_outlines_within_their_budget() {
-    let pool = ActorPool {
-        vehicles: 0,
-        pedestrians: PEOPLE_AHEAD_LEFT.len(),
-        bicycles: BICYCLES_AHEAD_LEFT.len(),
-    };
+    let pool = staged_actors();
     let budgets = [0.5, 2.0].map(|px| LodBudget::new(px).expect("a budget"));
     let (mut exact_triangles, mut coarse_triangles) = (0u64, [0u64; 2]);
     let mut coarsened = [0usize; 2];

@@ -21,7 +21,7 @@ use rco::town::{ActorPool, Town};
 
 mod support;
 use support::episodes::{fixture, noisy};
-use support::views::{BICYCLES_AHEAD_LEFT, PEOPLE_AHEAD_LEFT, compare, poses, stage};
+use support::views::{compare, poses, stage, staged_actors};
 
 const OWN: RenderConfig = RenderConfig {
     width: 320,
@@ -66,11 +66,7 @@ fn depth_mismatches(a: &CameraFrame, b: &CameraFrame, near_m: f32) -> usize {
 
 #[test]
 fn the_own_renderer_draws_what_mujocos_draws_on_every_town() {
-    let pool = ActorPool {
-        vehicles: 0,
-        pedestrians: PEOPLE_AHEAD_LEFT.len(),
-        bicycles: BICYCLES_AHEAD_LEFT.len(),
-    };
+    let pool = staged_actors();
     let lights = [
         (Weather::Clear, Daylight::Noon),
         (Weather::Cloudy, Daylight::Sunset),
@@ -173,11 +169,7 @@ fn is_person(table: &ObjectTable, id: i32) -> bool {
 
 #[test]
 fn with_levels_of_detail_the_static_batch_draws_far_meshes_as_their_twins() {
-    let pool = ActorPool {
-        vehicles: 0,
-        pedestrians: PEOPLE_AHEAD_LEFT.len(),
-        bicycles: BICYCLES_AHEAD_LEFT.len(),
-    };
+    let pool = staged_actors();
     let lod = Some(LodBudget::new(0.5).expect("a budget"));
     let (mut views, mut coarsened) = (0, 0);
     // The tree-lined towns, where far crowns and trunks have coarse twins.

@@ -8,7 +8,7 @@
 use mujoco_rs::prelude::*;
 use rco::render::{CameraFrame, ObjectTable};
 use rco::sim::Simulation;
-use rco::town::{LaneKind, Town};
+use rco::town::{ActorPool, LaneKind, Town};
 
 /// A pixel's object named as in both towns: a tree trunk's shape as its look mesh.
 pub fn object_name(table: &ObjectTable, id: i32) -> String {
@@ -93,6 +93,16 @@ pub const PEOPLE_AHEAD_LEFT: [(f64, f64, f64); 6] = [
 ];
 
 pub const BICYCLES_AHEAD_LEFT: [(f64, f64, f64); 2] = [(13.0, -2.0, 0.2), (20.0, 2.5, 1.6)];
+
+/// The actors [`stage`] places: the people of [`PEOPLE_AHEAD_LEFT`] and the cyclists of
+/// [`BICYCLES_AHEAD_LEFT`], no cars.
+pub fn staged_actors() -> ActorPool {
+    ActorPool {
+        vehicles: 0,
+        pedestrians: PEOPLE_AHEAD_LEFT.len(),
+        bicycles: BICYCLES_AHEAD_LEFT.len(),
+    }
+}
 
 /// Poses that look at the town's first stop sign (if any) and along two of its lanes.
 pub fn poses(sim: &Simulation, town: &Town) -> Vec<Pose> {
