@@ -8,13 +8,17 @@
 //! opened on first use and kept for the life of the process. They make and free their
 //! contexts one at a time and never while another thread draws (`one_at_a_time`, the
 //! exclusive side of one lock), draw in parallel with each other (`drawing`, its shared
-//! side), and read their pixels back one at a time (`reading_back`). Opening and closing
+//! side), and read their pixels back, or upload what changes each frame, one at a time
+//! (`reading_back`). Opening and closing
 //! contexts on several threads at once against one display crashed Mesa's software driver (a
 //! SIGSEGV in `swrast_dri.so`) once in a few hundred episodes; with several contexts reading
 //! back at once it crashed inside `mjr_readPixels` in two of four runs of
 //! `tests/rco_closed_loop.rs` (four episodes of three cameras each), and still in one of
 //! eight with only the making and freeing kept apart from the draws; with the read-backs one
-//! at a time as well, in none of ten.
+//! at a time as well, in none of ten. The renderer of its own uploads its material table every
+//! frame: with that upload beside other contexts' draws, `tests/own_renderer.rs` crashed in
+//! `swrast_dri.so` under MuJoCo's `mjr_render` in two of seven runs, the upload waiting on the
+//! driver's lock; so it takes the read-back's turn too.
 
 use std::mem::ManuallyDrop;
 use std::num::NonZeroU32;
@@ -44,7 +48,8 @@ pub(super) fn one_at_a_time() -> RwLockWriteGuard<'static, ()> {
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// Held while a context reads its pixels back: one thread at a time in the whole process.
+/// Held while a context reads its pixels back or uploads what changes each frame: one thread
+/// at a time in the whole process.
 pub(super) fn reading_back() -> MutexGuard<'static, ()> {
     static READ_BACK: Mutex<()> = Mutex::new(());
     READ_BACK

@@ -13,6 +13,7 @@ use super::geoms;
 use super::program::{LightKind, MAX_LIGHTS, Mode, Program};
 use super::shapes::ShapeKey;
 use super::textures::Textures;
+use crate::render::egl_context;
 use crate::render::frustum::Frustum;
 use crate::render::objects::ObjectTable;
 
@@ -152,7 +153,13 @@ pub(super) unsafe fn draw(gpu: &Gpu, materials: &mut MaterialTable, scene: &mjvS
     }
     let flag = |f: MjtRndFlag| scene.flags[f as usize] != 0;
     unsafe {
-        materials.upload(gl);
+        {
+            // An upload, like a read-back, waits on the driver's shared state: one at a time
+            // (with several contexts uploading or reading at once Mesa's software driver
+            // crashed in another context's draw; see `egl_context`).
+            let _transfer = egl_context::reading_back();
+            materials.upload(gl);
+        }
         for p in gpu.programs {
             gl.use_program(Some(p.program));
             gl.uniform_matrix_4_f32_slice(
