@@ -206,7 +206,7 @@ pub(super) struct StaticBatch {
     /// By model geom: whether the batch draws it.
     pub(super) batched: Vec<bool>,
     /// By model geom: the mesh a batched mesh with a coarse twin is drawn as unless the
-    /// scene says otherwise; `None` for every other geom.
+    /// scene says otherwise; `None` for every other geom; empty with levels of detail off.
     twinned: Vec<Option<usize>>,
 }
 
@@ -230,7 +230,11 @@ impl StaticBatch {
         twins: Option<&LevelsOfDetail>,
     ) -> Result<Self, RenderError> {
         let mut batched = vec![false; model.ngeom() as usize];
-        let mut twinned = vec![None; model.ngeom() as usize];
+        // Empty without levels of detail, so a frame does no work for them.
+        let mut twinned = match twins {
+            Some(_) => vec![None; model.ngeom() as usize],
+            None => Vec::new(),
+        };
         let mut by_tile: BTreeMap<(i64, i64), Vec<BakedGeom>> = BTreeMap::new();
         for geom in scene_geoms {
             let Some(g) = geoms::model_geom(geom) else {
@@ -295,12 +299,12 @@ impl StaticBatch {
     }
 
     /// By model geom, the mesh each batched mesh with a coarse twin is drawn as in `scene`
-    /// (after the levels of detail chose); `None` for every other geom.
+    /// (after the levels of detail chose); `None` for every other geom; empty without twins.
     pub(super) fn meshes_drawn(&self, scene: &[mjvGeom]) -> Vec<Option<usize>> {
-        let mut drawn = self.twinned.clone();
-        if drawn.iter().all(Option::is_none) {
-            return drawn;
+        if self.twinned.is_empty() {
+            return Vec::new();
         }
+        let mut drawn = self.twinned.clone();
         for geom in scene {
             let Some(g) = geoms::model_geom(geom) else {
                 continue;
