@@ -19,7 +19,7 @@
 //! frame: with that upload beside other contexts' draws, `tests/own_renderer.rs` crashed in
 //! `swrast_dri.so` under MuJoCo's `mjr_render` in two of seven runs, the upload waiting on the
 //! driver's lock; so it takes the read-back's turn too (read from one backtrace). It still
-//! crashed in one of eight runs after that: not cured.
+//! crashed in three of twelve runs after that: not cured.
 
 use std::mem::ManuallyDrop;
 use std::num::NonZeroU32;
