@@ -7,23 +7,23 @@
 //! suite's workers, a dataset build, the cameras drawn at once) share one EGL display,
 //! opened on first use and kept for the life of the process. They make and free their
 //! contexts one at a time and never while another thread draws (`one_at_a_time`, the
-//! exclusive side of one lock), draw in parallel with each other (`drawing`, its shared
-//! side), and read their pixels back, or upload what changes each frame, one at a time
-//! (`reading_back`). Opening and closing
-//! contexts on several threads at once against one display crashed Mesa's software driver (a
-//! SIGSEGV in `swrast_dri.so`) once in a few hundred episodes; with several contexts reading
-//! back at once it crashed inside `mjr_readPixels` in two of four runs of
-//! `tests/rco_closed_loop.rs` (four episodes of three cameras each), and still in one of
-//! eight with only the making and freeing kept apart from the draws; with the read-backs one
-//! at a time as well, in none of ten. The renderer of its own uploads its material table every
-//! frame: with that upload beside other contexts' draws, `tests/own_renderer.rs` crashed in
-//! `swrast_dri.so` under MuJoCo's `mjr_render` in two of seven runs, the upload waiting on the
-//! driver's lock; so it takes the read-back's turn too (read from one backtrace). It still
-//! crashed in three of twelve runs after that: not cured.
+//! exclusive side of one lock), draw in parallel with other draws of the same renderer but
+//! never beside the other renderer's (`drawing`, which takes the lock's shared side), and
+//! read their pixels back, or upload what changes, one at a time (`reading_back`). Opening
+//! and closing contexts on several threads at once against one display crashed Mesa's
+//! software driver (a SIGSEGV in `swrast_dri.so`) once in a few hundred episodes; with
+//! several contexts reading back at once it crashed inside `mjr_readPixels` in two of four
+//! runs of `tests/rco_closed_loop.rs` (four episodes of three cameras each), and still in one
+//! of eight with only the making and freeing kept apart from the draws; with the read-backs
+//! one at a time as well, in none of ten. With MuJoCo's renderer and the renderer of its own
+//! drawing at once (only `tests/own_renderer.rs` and a suite mixing renderers do),
+//! `tests/own_renderer.rs` crashed in `swrast_dri.so` under MuJoCo's `mjr_render` in two of
+//! seven runs, and in three of twelve with the own renderer's uploads taking the read-back's
+//! turn: hence the renderers' turns. Each renderer alone, on many threads, has not crashed.
 
 use std::mem::ManuallyDrop;
 use std::num::NonZeroU32;
-use std::sync::{Mutex, MutexGuard, OnceLock, RwLock, RwLockReadGuard, RwLockWriteGuard};
+use std::sync::{Condvar, Mutex, MutexGuard, OnceLock, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 use glutin::api::egl::config::Config;
 use glutin::api::egl::context::PossiblyCurrentContext;
@@ -36,6 +36,7 @@ use glutin::prelude::*;
 use glutin::surface::{PbufferSurface, SurfaceAttributesBuilder};
 
 use super::RenderError;
+use super::preset::Renderer;
 
 /// Contexts' lives (exclusive) against their draws (shared).
 static LIFECYCLE: RwLock<()> = RwLock::new(());
@@ -58,12 +59,78 @@ pub(super) fn reading_back() -> MutexGuard<'static, ()> {
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// Held while a context draws and reads back: any number of threads at once, but never while
-/// a context is made or freed.
-pub(super) fn drawing() -> RwLockReadGuard<'static, ()> {
-    LIFECYCLE
-        .read()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
+/// The slot of `renderer` in [`Turns::waiting`], and the other renderer's.
+fn slots(renderer: Renderer) -> (usize, usize) {
+    match renderer {
+        Renderer::Mujoco => (0, 1),
+        Renderer::Own => (1, 0),
+    }
+}
+
+/// Whose turn it is to draw: the renderer drawing now, how many of its draws are under way,
+/// and how many draws of each renderer wait (MuJoCo's, the own).
+#[derive(Debug)]
+struct Turns {
+    renderer: Option<Renderer>,
+    inside: usize,
+    waiting: [usize; 2],
+}
+
+static TURNS: Mutex<Turns> = Mutex::new(Turns {
+    renderer: None,
+    inside: 0,
+    waiting: [0, 0],
+});
+static TURN_CHANGED: Condvar = Condvar::new();
+
+/// A draw's turn (see [`drawing`]): held until dropped.
+#[derive(Debug)]
+pub(super) struct DrawTurn {
+    // Dropped after the turn is given back (fields drop in order).
+    _lifecycle: RwLockReadGuard<'static, ()>,
+}
+
+impl Drop for DrawTurn {
+    fn drop(&mut self) {
+        let mut turns = TURNS
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        turns.inside = turns.inside.saturating_sub(1);
+        if turns.inside == 0 {
+            turns.renderer = None;
+            TURN_CHANGED.notify_all();
+        }
+    }
+}
+
+/// Held while a context of `renderer` draws and reads back: any number of threads of one
+/// renderer at once, never beside a draw of the other renderer (a draw of MuJoCo's renderer
+/// beside one of the renderer of its own crashed Mesa's software driver in a quarter of the
+/// runs of `tests/own_renderer.rs`, while either alone on many threads did not), and never
+/// while a context is made or freed. A renderer waiting gets the next turn: draws of the one
+/// drawing that arrive after it wait too.
+pub(super) fn drawing(renderer: Renderer) -> DrawTurn {
+    let mut turns = TURNS
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let (mine, theirs) = slots(renderer);
+    turns.waiting[mine] += 1;
+    while !(turns.renderer.is_none()
+        || (turns.renderer == Some(renderer) && turns.waiting[theirs] == 0))
+    {
+        turns = TURN_CHANGED
+            .wait(turns)
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+    }
+    turns.waiting[mine] -= 1;
+    turns.renderer = Some(renderer);
+    turns.inside += 1;
+    drop(turns);
+    DrawTurn {
+        _lifecycle: LIFECYCLE
+            .read()
+            .unwrap_or_else(std::sync::PoisonError::into_inner),
+    }
 }
 
 /// The process's EGL display and the config its contexts use.
@@ -256,5 +323,49 @@ fn describe(device: &Device) -> String {
             .or(device.vendor())
             .unwrap_or("unnamed EGL device")
             .to_owned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[test]
+    fn draws_of_one_renderer_share_a_turn_and_never_meet_the_others() {
+        // Threads of both renderers take turns many times; a draw counts itself in while it
+        // holds the turn and checks that no draw of the other renderer is in.
+        static INSIDE: [AtomicUsize; 2] = [AtomicUsize::new(0), AtomicUsize::new(0)];
+        static MOST_AT_ONCE: [AtomicUsize; 2] = [AtomicUsize::new(0), AtomicUsize::new(0)];
+        let met = AtomicUsize::new(0);
+        std::thread::scope(|scope| {
+            for t in 0..6 {
+                let renderer = if t % 2 == 0 {
+                    Renderer::Mujoco
+                } else {
+                    Renderer::Own
+                };
+                let met = &met;
+                scope.spawn(move || {
+                    let (mine, theirs) = slots(renderer);
+                    for _ in 0..300 {
+                        let _turn = drawing(renderer);
+                        let now = INSIDE[mine].fetch_add(1, Ordering::SeqCst) + 1;
+                        MOST_AT_ONCE[mine].fetch_max(now, Ordering::SeqCst);
+                        if INSIDE[theirs].load(Ordering::SeqCst) > 0 {
+                            met.fetch_add(1, Ordering::SeqCst);
+                        }
+                        std::thread::sleep(std::time::Duration::from_micros(50));
+                        INSIDE[mine].fetch_sub(1, Ordering::SeqCst);
+                    }
+                });
+            }
+        });
+        assert_eq!(met.load(Ordering::SeqCst), 0, "the renderers drew at once");
+        // Three threads of a renderer did draw together at times (the turn is shared).
+        assert!(
+            MOST_AT_ONCE.iter().any(|m| m.load(Ordering::SeqCst) > 1),
+            "draws of one renderer never shared a turn"
+        );
     }
 }

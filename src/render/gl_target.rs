@@ -15,7 +15,7 @@ use super::RenderError;
 use super::egl_context::{self, HeadlessGl};
 use super::frame::{CameraFrame, Passes};
 use super::objects::ObjectTable;
-use super::preset::RenderConfig;
+use super::preset::{RenderConfig, Renderer};
 use super::scene_view::SceneView;
 
 /// A GL context with MuJoCo's rendering objects, sized for one image configuration.
@@ -130,7 +130,7 @@ impl GlTarget {
         objects: &ObjectTable,
         passes: Passes,
     ) -> Result<CameraFrame, RenderError> {
-        let _drawing = egl_context::drawing();
+        let _drawing = egl_context::drawing(Renderer::Mujoco);
         self.gl.make_current()?;
         let (w, h) = (self.config.width as usize, self.config.height as usize);
         let viewport = MjrRectangle::new(0, 0, w as i32, h as i32);

@@ -1,8 +1,8 @@
 //! The renderer's GL buffers: every shape once in its own frame (drawn with a matrix per
 //! geom), the static batch (the geoms that never move, baked into world coordinates, one
-//! piece per geom culled on its own, and a second piece for a mesh with a coarse twin when
-//! levels of detail are on), and the material table the shader reads each geom's colour,
-//! material and object id from.
+//! piece per geom culled on its own, a geom larger than a tile cut into a piece per tile,
+//! and a second piece for a mesh with a coarse twin when levels of detail are on), and the
+//! material table the shader reads each geom's colour, material and object id from.
 
 use std::collections::BTreeMap;
 
@@ -188,8 +188,8 @@ pub(super) enum Shows {
     AsMesh { geom: usize, mesh: usize },
 }
 
-/// One geom in the static batch: its run of indices, a sphere around them and when it is
-/// drawn.
+/// One geom in the static batch (or one tile's share of a geom larger than a tile): its run
+/// of indices, a sphere around them and when it is drawn.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Piece {
     pub(super) first: i32,
@@ -248,29 +248,34 @@ impl StaticBatch {
                 continue;
             }
             batched[g] = true;
-            let key = (
-                (geom.pos[0] / TILE_M).floor() as i64,
-                (geom.pos[1] / TILE_M).floor() as i64,
-            );
-            let tile = by_tile.entry(key).or_default();
+            let home = tile_of(geom.pos[0], geom.pos[1]);
+            // A large geom's parts stay together where the whole geom was, in the model's
+            // order: paint lies on the road at the same depth, and which of two draws wins a
+            // tie must stay MuJoCo's (geom order).
+            let mut add = |shows: Shows, vertices: Vec<Vertex>| {
+                let tile = by_tile.entry(home).or_default();
+                for part in split_into_tiles(vertices) {
+                    tile.push((shows, part));
+                }
+            };
             match mesh_and_twin(geom, twins) {
                 Some((near, far)) => {
                     twinned[g] = Some(near);
                     let mut coarse = geom.clone();
                     coarse.dataid = 2 * far as i32 + geom.dataid % 2;
-                    tile.push((
+                    add(
                         Shows::AsMesh {
                             geom: g,
                             mesh: near,
                         },
                         baked(model, geom, g),
-                    ));
-                    tile.push((
+                    );
+                    add(
                         Shows::AsMesh { geom: g, mesh: far },
                         baked(model, &coarse, g),
-                    ));
+                    );
                 }
-                None => tile.push((Shows::Always, baked(model, geom, g))),
+                None => add(Shows::Always, baked(model, geom, g)),
             }
         }
         let mut all = Indexed::default();
@@ -327,6 +332,39 @@ pub(super) fn shown(piece: &Piece, drawn: &[Option<usize>]) -> bool {
     }
 }
 
+/// The square of the batch's order that a point lies in.
+fn tile_of(x: f32, y: f32) -> (i64, i64) {
+    ((x / TILE_M).floor() as i64, (y / TILE_M).floor() as i64)
+}
+
+/// A geom's triangles (three vertices each) in parts culled on their own. A geom that fits
+/// in about one square stays whole; a larger one (a town's road surface or paint as one
+/// mesh) is cut along the squares, each triangle going with its centroid's square, so that
+/// the camera culls what lies behind it or out of sight instead of drawing the whole town's
+/// every frame. Within a part the triangles keep their order.
+fn split_into_tiles(vertices: Vec<Vertex>) -> Vec<Vec<Vertex>> {
+    let (lo, hi) = vertices.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), v| (lo.min(Vec3::from(v.pos)), hi.max(Vec3::from(v.pos))),
+    );
+    let extent = hi - lo;
+    if vertices.len() < 3 || extent.x.max(extent.y) <= TILE_M {
+        return vec![vertices];
+    }
+    let mut parts: BTreeMap<(i64, i64), Vec<Vertex>> = BTreeMap::new();
+    for triangle in vertices.chunks_exact(3) {
+        let centroid = triangle
+            .iter()
+            .fold(Vec3::ZERO, |sum, v| sum + Vec3::from(v.pos))
+            / 3.0;
+        parts
+            .entry(tile_of(centroid.x, centroid.y))
+            .or_default()
+            .extend_from_slice(triangle);
+    }
+    parts.into_values().collect()
+}
+
 /// A mesh geom's mesh and its coarse twin, when `twins` has one for it.
 fn mesh_and_twin(geom: &mjvGeom, twins: Option<&LevelsOfDetail>) -> Option<(usize, usize)> {
     if geom.type_ != MjtGeom::mjGEOM_MESH as i32 {
@@ -369,6 +407,8 @@ pub(super) struct MaterialTable {
     texture: glow::Texture,
     data: Vec<f32>,
     rows: usize,
+    /// Whether `data` holds values the texture does not yet (set by [`Self::set`]).
+    changed: bool,
 }
 
 impl MaterialTable {
@@ -411,6 +451,7 @@ impl MaterialTable {
                 texture,
                 data,
                 rows,
+                changed: true,
             })
         }
     }
@@ -422,22 +463,57 @@ impl MaterialTable {
         };
         let base = g * TEXELS_PER_SLOT * 4;
         if let Some(slot) = self.data.get_mut(base..base + 8) {
-            slot[..4].copy_from_slice(&geom.rgba);
-            slot[4] = geom.emission;
-            slot[5] = geom.specular;
-            slot[6] = geom.shininess * 128.0;
+            let [r, g, b, a] = geom.rgba;
+            let values = [
+                r,
+                g,
+                b,
+                a,
+                geom.emission,
+                geom.specular,
+                geom.shininess * 128.0,
+            ];
+            // Bitwise, so that a NaN written once does not count as a change every frame.
+            if slot[..7]
+                .iter()
+                .zip(&values)
+                .any(|(old, new)| old.to_bits() != new.to_bits())
+            {
+                slot[..7].copy_from_slice(&values);
+                self.changed = true;
+            }
         }
     }
 
-    /// Uploads the table and binds it to texture unit 0.
+    /// Whether the table holds values not yet uploaded.
+    pub(super) fn needs_upload(&self) -> bool {
+        self.changed
+    }
+
+    /// Binds the table to texture unit 0.
     ///
     /// # Safety
     /// `gl`'s context must be current on this thread.
-    pub(super) unsafe fn upload(&self, gl: &glow::Context) {
-        let bytes: Vec<u8> = self.data.iter().flat_map(|x| x.to_ne_bytes()).collect();
+    pub(super) unsafe fn bind(&self, gl: &glow::Context) {
         unsafe {
             gl.active_texture(glow::TEXTURE0);
             gl.bind_texture(glow::TEXTURE_2D, Some(self.texture));
+        }
+    }
+
+    /// Uploads the table (bound to texture unit 0) when a value changed since the last
+    /// upload; most frames change none (a lamp switches a few times a minute).
+    ///
+    /// # Safety
+    /// `gl`'s context must be current on this thread.
+    pub(super) unsafe fn upload(&mut self, gl: &glow::Context) {
+        if !self.changed {
+            return;
+        }
+        self.changed = false;
+        let bytes: Vec<u8> = self.data.iter().flat_map(|x| x.to_ne_bytes()).collect();
+        unsafe {
+            self.bind(gl);
             gl.tex_sub_image_2d(
                 glow::TEXTURE_2D,
                 0,

@@ -28,7 +28,7 @@ use super::egl_context::{self, HeadlessGl};
 use super::frame::{CameraFrame, Passes};
 use super::lod::LevelsOfDetail;
 use super::objects::ObjectTable;
-use super::preset::RenderConfig;
+use super::preset::{RenderConfig, Renderer};
 use super::scene_view::SceneView;
 
 /// The GL side of the renderer of its own, on one thread's context.
@@ -157,7 +157,7 @@ impl OwnTarget {
         objects: &ObjectTable,
         passes: Passes,
     ) -> Result<CameraFrame, RenderError> {
-        let _drawing = egl_context::drawing();
+        let _drawing = egl_context::drawing(Renderer::Own);
         self.headless.make_current()?;
         let scene = view.scene().ffi();
         let aspect = self.config_aspect();

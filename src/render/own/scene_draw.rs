@@ -153,13 +153,14 @@ pub(super) unsafe fn draw(gpu: &Gpu, materials: &mut MaterialTable, scene: &mjvS
     }
     let flag = |f: MjtRndFlag| scene.flags[f as usize] != 0;
     unsafe {
-        {
+        if materials.needs_upload() {
             // An upload, like a read-back, waits on the driver's shared state: one at a time
             // (with several contexts uploading or reading at once Mesa's software driver
             // crashed in another context's draw; see `egl_context`).
             let _transfer = egl_context::reading_back();
             materials.upload(gl);
         }
+        materials.bind(gl);
         for p in gpu.programs {
             gl.use_program(Some(p.program));
             gl.uniform_matrix_4_f32_slice(

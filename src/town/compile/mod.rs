@@ -124,8 +124,8 @@ pub fn compile(
     // One stream of colours: the parked cars', then the pool's cars and clothes.
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_ca75);
     scenery::write(&mut xml, &mut assets, &mut custom, scenery, &mut rng);
-    signals::traffic_lights(&mut xml, &mut assets, net);
-    signals::stop_signs(&mut xml, &mut assets, net);
+    signals::traffic_lights(&mut xml, &mut assets, &mut custom, net);
+    signals::stop_signs(&mut xml, &mut assets, &mut custom, net);
     actors::write(&mut xml, &mut assets, &mut custom, pool, &mut rng);
     xml.push_str("  </worldbody>\n  <asset>\n");
     xml.push_str(&assets);

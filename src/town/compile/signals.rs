@@ -6,23 +6,30 @@
 use std::fmt::Write as _;
 
 use super::{lamp_geom_names, lamp_look};
+use crate::sim::lod::LodMesh;
 use crate::sim::mesh::TriMesh;
 use crate::town::network::{Network, STOP_LINE_BACK_M, v2};
 
-/// Writes every signal head; their meshes and lamp materials go into `assets`.
-pub(super) fn traffic_lights(xml: &mut String, assets: &mut String, net: &Network) {
+/// Writes every signal head; their meshes and lamp materials go into `assets`, the numerics
+/// that pair the lamp and pole meshes with their coarse twins into `custom`.
+pub(super) fn traffic_lights(
+    xml: &mut String,
+    assets: &mut String,
+    custom: &mut String,
+    net: &Network,
+) {
     // Traffic lights: a pole at the far-right corner of each approach, an arm over the lanes,
     // a head of three lamps facing the approaching traffic. Heads are 2.1 m tall with 0.62 m
     // lamps, oversized so that the default 320×240 cameras resolve the lamps from the stop line.
     // Lamps and poles are drawn as meshes with MuJoCo's 28-slice outline but only the stacks
     // and cap rings their look needs (a lamp is seen face on, a pole from the side): MuJoCo's
     // own cylinders were a quarter of a town frame's drawing; the pole still collides as a
-    // cylinder, kept out of the cameras in geom group 3.
+    // cylinder, kept out of the cameras in geom group 3. Both have a coarse twin for far away
+    // (`sim::lod`): a town seen down a long street holds a score of signal heads, and with
+    // their full meshes they were two thirds of the front camera's triangles.
     if !net.signals.is_empty() {
-        assets.push_str(&TriMesh::cylinder(0.31, 0.02, 28, 1, 4).to_mjcf_asset("signal_lamp"));
-        assets.push('\n');
-        assets.push_str(&TriMesh::cylinder(0.12, 3.0, 28, 4, 1).to_mjcf_asset("signal_pole"));
-        assets.push('\n');
+        LodMesh::cylinder(0.31, 0.02, 1, 4).write("signal_lamp", assets, custom);
+        LodMesh::cylinder(0.12, 3.0, 4, 1).write("signal_pole", assets, custom);
     }
     for (si, plan) in net.signals.iter().enumerate() {
         let n = &net.nodes[plan.node];
@@ -73,8 +80,14 @@ pub(super) fn traffic_lights(xml: &mut String, assets: &mut String, net: &Networ
     }
 }
 
-/// Writes every stop sign; the octagon meshes go into `assets`.
-pub(super) fn stop_signs(xml: &mut String, assets: &mut String, net: &Network) {
+/// Writes every stop sign; the octagon and pole meshes go into `assets`, the numeric that
+/// pairs the pole with its coarse twin into `custom`.
+pub(super) fn stop_signs(
+    xml: &mut String,
+    assets: &mut String,
+    custom: &mut String,
+    net: &Network,
+) {
     // At the near-right kerb of each stop approach.
     let octagon = |radius: f64| -> TriMesh {
         let mut m = TriMesh::new();
@@ -93,10 +106,9 @@ pub(super) fn stop_signs(xml: &mut String, assets: &mut String, net: &Network) {
         assets.push('\n');
         assets.push_str(&octagon(0.36).to_mjcf_asset("stop_octagon_red"));
         assets.push('\n');
-        // The pole is drawn as a mesh like the signal poles; it collides as a cylinder in
-        // geom group 3, out of the cameras.
-        assets.push_str(&TriMesh::cylinder(0.04, 1.1, 28, 4, 1).to_mjcf_asset("stop_sign_pole"));
-        assets.push('\n');
+        // The pole is drawn as a mesh like the signal poles, with a coarse twin like theirs;
+        // it collides as a cylinder in geom group 3, out of the cameras.
+        LodMesh::cylinder(0.04, 1.1, 4, 1).write("stop_sign_pole", assets, custom);
     }
     for (i, s) in net.stop_signs.iter().enumerate() {
         let n = &net.nodes[s.node];
