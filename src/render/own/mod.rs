@@ -162,14 +162,22 @@ impl OwnTarget {
         let scene = view.scene().ffi();
         let aspect = self.config_aspect();
         let kinds = scene_draw::light_kinds(scene);
-        for mode in Mode::ALL {
-            let key = (mode, kinds.clone());
+        // The static batch's program for geoms outside every spot light's cone.
+        let spots_off = kinds
+            .contains(&LightKind::Spot)
+            .then(|| scene_draw::without_spots(&kinds));
+        let needed = Mode::ALL
+            .into_iter()
+            .map(|mode| (mode, kinds.clone()))
+            .chain(spots_off.clone().map(|off| (Mode::Lit, off)));
+        for key in needed {
             if !self.programs.contains_key(&key) {
                 // SAFETY: the context is current on this thread.
-                let program = unsafe { Program::new(&self.gl, mode, &kinds)? };
+                let program = unsafe { Program::new(&self.gl, key.0, &key.1)? };
                 self.programs.insert(key, program);
             }
         }
+        let lit_outside_spots = spots_off.and_then(|off| self.programs.get(&(Mode::Lit, off)));
         let program = |mode: Mode| self.programs.get(&(mode, kinds.clone()));
         let (Some(lit), Some(textured), Some(sky), Some(unlit)) = (
             program(Mode::Lit),
@@ -188,6 +196,7 @@ impl OwnTarget {
                 &scene_draw::Gpu {
                     gl: &self.gl,
                     programs: [lit, textured, sky, unlit],
+                    lit_outside_spots,
                     shapes: &self.shapes,
                     batch: &self.batch,
                     textures: &self.textures,

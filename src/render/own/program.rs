@@ -36,6 +36,10 @@ pub(super) enum LightKind {
     Directional,
     /// From a point, in a cone, with attenuation.
     Spot,
+    /// A spot light the program leaves out (its slot in the light arrays kept): drawn for
+    /// the static geoms that lie wholly outside every spot light's cone, where such a light
+    /// adds exactly nothing.
+    Off,
 }
 
 const VERTEX_HEAD: &str = r#"#version 330
@@ -175,6 +179,7 @@ fn vertex_source(mode: Mode, lights: &[LightKind]) -> String {
             LightKind::Spot => {
                 format!("    c += spot({i}, world.xyz, n, to_eye, rgba.rgb, props);\n")
             }
+            LightKind::Off => String::new(),
         });
     }
     source.push_str("    v_colour = vec4(clamp(c, 0.0, 1.0), rgba.a);\n}\n#endif\n");

@@ -22,6 +22,9 @@ pub(super) struct Gpu<'a> {
     pub(super) gl: &'a glow::Context,
     /// The programs by [`Mode`] (its index), built for the scene's lights.
     pub(super) programs: [&'a Program; 4],
+    /// [`Mode::Lit`] without the scene's spot lights, for the static geoms outside their
+    /// cones (when the scene has spot lights).
+    pub(super) lit_outside_spots: Option<&'a Program>,
     pub(super) shapes: &'a ShapeStore,
     pub(super) batch: &'a StaticBatch,
     pub(super) textures: &'a Textures,
@@ -90,6 +93,66 @@ pub(super) fn light_kinds(scene: &mjvScene) -> Vec<LightKind> {
         })
         .take(MAX_LIGHTS)
         .collect()
+}
+
+/// `kinds` with every spot light left out ([`LightKind::Off`]), the others where they were.
+pub(super) fn without_spots(kinds: &[LightKind]) -> Vec<LightKind> {
+    kinds
+        .iter()
+        .map(|&k| match k {
+            LightKind::Spot => LightKind::Off,
+            other => other,
+        })
+        .collect()
+}
+
+/// How much wider than its cutoff a spot light's cone is taken to be when a geom is judged
+/// outside it (rad): the shader's cosine and the bounding sphere are rounded differently.
+const CONE_MARGIN_RAD: f32 = 0.02;
+
+/// The cones of the scene's spot lights: apex, unit axis, half-angle (rad).
+#[derive(Debug)]
+struct SpotCones(Vec<(Vec3, Vec3, f32)>);
+
+impl SpotCones {
+    /// The scene's spot lights' cones, `None` when one lights every direction (a cutoff of
+    /// 180° or more) or has no direction.
+    fn of(scene: &mjvScene) -> Option<Self> {
+        let n = (scene.nlight.max(0) as usize).min(scene.lights.len());
+        let mut cones = Vec::new();
+        for light in scene.lights.iter().take(n) {
+            if light.type_ != MjtLightType::mjLIGHT_SPOT as i32 {
+                continue;
+            }
+            let axis = Vec3::from(light.dir).normalize_or_zero();
+            if light.cutoff >= 180.0 || axis == Vec3::ZERO || !light.cutoff.is_finite() {
+                return None;
+            }
+            cones.push((
+                Vec3::from(light.pos),
+                axis,
+                light.cutoff.max(0.0).to_radians(),
+            ));
+        }
+        Some(Self(cones))
+    }
+
+    /// Whether the sphere lies wholly outside every cone, with a margin: there a spot light
+    /// adds exactly zero to a vertex's colour (its cone factor is 0).
+    fn all_miss(&self, centre: [f32; 3], radius: f32) -> bool {
+        let c = Vec3::from(centre);
+        self.0.iter().all(|&(apex, axis, half_angle)| {
+            let v = c - apex;
+            let distance = v.length();
+            // Also when NaN: a sphere that cannot be placed is taken as lit.
+            if distance.partial_cmp(&radius) != Some(std::cmp::Ordering::Greater) {
+                return false;
+            }
+            let to_axis = (v.dot(axis) / distance).clamp(-1.0, 1.0).acos();
+            let seen = (radius / distance).asin();
+            to_axis - seen > half_angle + CONE_MARGIN_RAD
+        })
+    }
 }
 
 /// `glFrustum` with MuJoCo's reversed depth (near → 1, far → 0 under clip control
@@ -161,7 +224,7 @@ pub(super) unsafe fn draw(gpu: &Gpu, materials: &mut MaterialTable, scene: &mjvS
             materials.upload(gl);
         }
         materials.bind(gl);
-        for p in gpu.programs {
+        for p in gpu.programs.into_iter().chain(gpu.lit_outside_spots) {
             gl.use_program(Some(p.program));
             gl.uniform_matrix_4_f32_slice(
                 p.view_proj.as_ref(),
@@ -185,28 +248,48 @@ pub(super) unsafe fn draw(gpu: &Gpu, materials: &mut MaterialTable, scene: &mjvS
             gl.disable(glow::CULL_FACE);
         }
 
-        // The static batch: its geoms in view, in one draw.
-        let p = gpu.using(Mode::Lit);
-        set_shape(gl, p, &Mat4::IDENTITY, -1);
+        // The static batch: its geoms in view, in the batch's order, in as few draws as
+        // there are changes between geoms lit by a spot light and geoms outside every cone
+        // (drawn without the spot lights' terms, which are zero there).
         gl.bind_vertex_array(Some(gpu.batch.buffer.vao));
+        let lit = gpu.programs[Mode::Lit as usize];
+        let outside = gpu
+            .lit_outside_spots
+            .and_then(|p| SpotCones::of(scene).map(|cones| (p, cones)));
+        for p in std::iter::once(lit).chain(outside.as_ref().map(|(p, _)| *p)) {
+            gl.use_program(Some(p.program));
+            set_shape(gl, p, &Mat4::IDENTITY, -1);
+        }
         let frustum = Frustum::of_camera(&cam, aspect);
-        let (mut firsts, mut counts) = (Vec::new(), Vec::<i32>::new());
         let drawn = gpu.batch.meshes_drawn(geoms);
+        let mut runs: Vec<(&Program, Vec<i32>, Vec<i32>)> = Vec::new();
         for piece in &gpu.batch.pieces {
             if !buffers::shown(piece, &drawn)
                 || frustum.is_some_and(|f| f.excludes_sphere(piece.centre, piece.radius))
             {
                 continue;
             }
-            match (firsts.last(), counts.last_mut()) {
-                (Some(&f), Some(c)) if f + *c == piece.first => *c += piece.count,
-                _ => {
-                    firsts.push(piece.first);
-                    counts.push(piece.count);
+            let program = match &outside {
+                Some((p, cones)) if cones.all_miss(piece.centre, piece.radius) => *p,
+                _ => lit,
+            };
+            match runs.last_mut() {
+                Some((p, firsts, counts)) if std::ptr::eq(*p, program) => {
+                    match (firsts.last(), counts.last_mut()) {
+                        (Some(&f), Some(c)) if f + *c == piece.first => *c += piece.count,
+                        _ => {
+                            firsts.push(piece.first);
+                            counts.push(piece.count);
+                        }
+                    }
                 }
+                _ => runs.push((program, vec![piece.first], vec![piece.count])),
             }
         }
-        gpu.multi_draw(&firsts, &counts);
+        for (program, firsts, counts) in &runs {
+            gl.use_program(Some(program.program));
+            gpu.multi_draw(firsts, counts);
+        }
 
         // The other opaque geoms.
         gl.bind_vertex_array(Some(gpu.shapes.buffer.vao));
@@ -416,5 +499,39 @@ unsafe fn set_fog(gl: &glow::Context, p: &Program, model: &MjModel, on: bool) {
             &[map.fogstart * extent, map.fogend * extent],
         );
         gl.uniform_3_f32_slice(p.fog_colour.as_ref(), &[colour[0], colour[1], colour[2]]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_geom_is_outside_the_spot_lights_only_when_its_sphere_misses_every_cone() {
+        // Two headlights at the car's front, looking along +x, with a 28° cutoff.
+        let cones = SpotCones(vec![
+            (Vec3::new(2.0, 0.65, 0.65), Vec3::X, 28f32.to_radians()),
+            (Vec3::new(2.0, -0.65, 0.65), Vec3::X, 28f32.to_radians()),
+        ]);
+        // Straight ahead, behind the car, beside it at 90°.
+        assert!(!cones.all_miss([30.0, 0.0, 0.0], 1.0));
+        assert!(cones.all_miss([-30.0, 0.0, 0.0], 1.0));
+        assert!(cones.all_miss([2.0, 30.0, 0.0], 1.0));
+        // 35° off the axis: outside with a small sphere, lit once the sphere reaches the cone.
+        let off = Vec3::new(35f32.to_radians().cos(), 35f32.to_radians().sin(), 0.0) * 20.0;
+        let at = |v: Vec3| (v + Vec3::new(2.0, -0.65, 0.65)).to_array();
+        assert!(cones.all_miss(at(off), 0.5));
+        assert!(!cones.all_miss(at(off), 3.0));
+        // Within the margin of the cutoff counts as lit.
+        let edge = Vec3::new(28.5f32.to_radians().cos(), 28.5f32.to_radians().sin(), 0.0) * 20.0;
+        assert!(!cones.all_miss(at(edge), 0.01));
+        // A sphere around a light's apex is lit whatever its size.
+        assert!(!cones.all_miss([2.0, 0.65, 0.65], 0.1));
+        // With no spot lights at all, every geom misses.
+        assert!(SpotCones(Vec::new()).all_miss([0.0; 3], 1.0));
+        assert_eq!(
+            without_spots(&[LightKind::Directional, LightKind::Spot, LightKind::Spot]),
+            [LightKind::Directional, LightKind::Off, LightKind::Off]
+        );
     }
 }
