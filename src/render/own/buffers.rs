@@ -133,6 +133,8 @@ impl VertexBuffer {
 pub(super) struct ShapeStore {
     pub(super) buffer: VertexBuffer,
     ranges: BTreeMap<ShapeKey, (i32, i32)>,
+    /// By plane: its grid's blocks, their offsets made the buffer's.
+    plane_blocks: BTreeMap<usize, Vec<shapes::PlaneBlock>>,
 }
 
 impl ShapeStore {
@@ -160,16 +162,30 @@ impl ShapeStore {
         .chain((0..model.nmesh() as usize).map(ShapeKey::Mesh));
         let mut all = Indexed::default();
         let mut ranges = BTreeMap::new();
+        let mut plane_blocks = BTreeMap::new();
         for key in keys {
             let tris = shapes::triangles(model, key);
             let first = all.len();
             all.extend(&tris);
             ranges.insert(key, (first as i32, tris.len() as i32));
+            if let ShapeKey::Plane(p) = key {
+                let mut blocks = shapes::plane_blocks(model, p);
+                for b in &mut blocks {
+                    b.first += first;
+                }
+                plane_blocks.insert(p, blocks);
+            }
         }
         Ok(Self {
             buffer: unsafe { VertexBuffer::new(gl, &all)? },
             ranges,
+            plane_blocks,
         })
+    }
+
+    /// The blocks of plane `p`'s grid (empty for a plane drawn whole).
+    pub(super) fn plane_blocks(&self, p: usize) -> &[shapes::PlaneBlock] {
+        self.plane_blocks.get(&p).map_or(&[], Vec::as_slice)
     }
 
     /// Where a shape's indices lie: first index and count.

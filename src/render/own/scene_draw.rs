@@ -11,7 +11,7 @@ use mujoco_rs::prelude::*;
 use super::buffers::{self, MaterialTable, ShapeStore, StaticBatch};
 use super::geoms;
 use super::program::{LightKind, MAX_LIGHTS, Mode, Program};
-use super::shapes::ShapeKey;
+use super::shapes::{PlaneBlock, ShapeKey};
 use super::textures::Textures;
 use crate::render::egl_context;
 use crate::render::frustum::Frustum;
@@ -275,13 +275,7 @@ pub(super) unsafe fn draw(gpu: &Gpu, materials: &mut MaterialTable, scene: &mjvS
             };
             match runs.last_mut() {
                 Some((p, firsts, counts)) if std::ptr::eq(*p, program) => {
-                    match (firsts.last(), counts.last_mut()) {
-                        (Some(&f), Some(c)) if f + *c == piece.first => *c += piece.count,
-                        _ => {
-                            firsts.push(piece.first);
-                            counts.push(piece.count);
-                        }
-                    }
+                    extend_runs(firsts, counts, piece.first, piece.count);
                 }
                 _ => runs.push((program, vec![piece.first], vec![piece.count])),
             }
@@ -302,7 +296,7 @@ pub(super) unsafe fn draw(gpu: &Gpu, materials: &mut MaterialTable, scene: &mjvS
             if geoms::transparent(g, eye) {
                 see_through.push(g);
             } else {
-                draw_geom(gpu, g);
+                draw_geom(gpu, g, frustum.as_ref());
             }
         }
 
@@ -329,7 +323,7 @@ pub(super) unsafe fn draw(gpu: &Gpu, materials: &mut MaterialTable, scene: &mjvS
         gl.enable_draw_buffer(glow::BLEND, 0);
         gl.blend_func(glow::SRC_ALPHA, glow::ONE_MINUS_SRC_ALPHA);
         for g in see_through.iter().chain(see_through.iter().rev()) {
-            draw_geom(gpu, g);
+            draw_geom(gpu, g, frustum.as_ref());
         }
         gl.disable(glow::BLEND);
         gl.depth_mask(true);
@@ -355,8 +349,9 @@ unsafe fn draw_shape(gpu: &Gpu, key: ShapeKey) {
     }
 }
 
-/// One geom, one draw per shape it is made of.
-unsafe fn draw_geom(gpu: &Gpu, g: &mjvGeom) {
+/// One geom, one draw per shape it is made of; a plane's grid blocks out of `frustum` left
+/// out.
+unsafe fn draw_geom(gpu: &Gpu, g: &mjvGeom, frustum: Option<&Frustum>) {
     let gl = gpu.gl;
     let model_geom = geoms::model_geom(g);
     let object = model_geom
@@ -384,7 +379,44 @@ unsafe fn draw_geom(gpu: &Gpu, g: &mjvGeom) {
         }
         for (key, m) in geoms::parts(g) {
             set_shape(gl, p, &m, 0);
-            draw_shape(gpu, key);
+            match (key, frustum) {
+                (ShapeKey::Plane(plane), Some(f)) if !gpu.shapes.plane_blocks(plane).is_empty() => {
+                    draw_plane_blocks(gpu, gpu.shapes.plane_blocks(plane), &m, f);
+                }
+                _ => draw_shape(gpu, key),
+            }
+        }
+    }
+}
+
+/// The blocks of a plane's grid whose spheres, placed by `m`, meet the frustum, in their
+/// order.
+unsafe fn draw_plane_blocks(gpu: &Gpu, blocks: &[PlaneBlock], m: &Mat4, frustum: &Frustum) {
+    let stretch = m
+        .x_axis
+        .truncate()
+        .length()
+        .max(m.y_axis.truncate().length())
+        .max(m.z_axis.truncate().length());
+    let (mut firsts, mut counts) = (Vec::new(), Vec::<i32>::new());
+    for b in blocks {
+        let centre = m.transform_point3(Vec3::from(b.centre));
+        if frustum.excludes_sphere(centre.into(), b.radius * stretch) {
+            continue;
+        }
+        extend_runs(&mut firsts, &mut counts, b.first as i32, b.count as i32);
+    }
+    unsafe { gpu.multi_draw(&firsts, &counts) };
+}
+
+/// Adds `count` indices from `first` to runs of indices (first index, count each),
+/// lengthening the last run where they follow it.
+fn extend_runs(firsts: &mut Vec<i32>, counts: &mut Vec<i32>, first: i32, count: i32) {
+    match (firsts.last(), counts.last_mut()) {
+        (Some(&f), Some(c)) if f + *c == first => *c += count,
+        _ => {
+            firsts.push(first);
+            counts.push(count);
         }
     }
 }

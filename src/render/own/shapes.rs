@@ -276,21 +276,56 @@ fn plane_grid(size: f64, spacing: f64, texrepeat: Option<f32>, zfar: f64) -> Vec
     }
 }
 
-fn plane(out: &mut Vec<Vertex>, gx: &[f32], gy: &[f32]) {
+/// Grid cells per side of a plane's block (culled on its own).
+const PLANE_BLOCK_CELLS: usize = 4;
+
+/// A square of a plane's grid, culled on its own: where its triangles lie among the plane's
+/// (vertex offset and count, three per triangle) and a sphere around them in the plane's frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct PlaneBlock {
+    pub(super) first: usize,
+    pub(super) count: usize,
+    pub(super) centre: [f32; 3],
+    pub(super) radius: f32,
+}
+
+/// The grid's cells as quads, block by block (the cells of a plane are coplanar and do not
+/// overlap, so their order changes no pixel), and the blocks.
+fn plane(out: &mut Vec<Vertex>, gx: &[f32], gy: &[f32]) -> Vec<PlaneBlock> {
     let n = [0.0, 0.0, 1.0];
-    for x in 0..gx.len().saturating_sub(1) {
-        for y in 0..gy.len().saturating_sub(1) {
-            quad(
-                out,
-                [
-                    vertex([gx[x], gy[y], 0.0], n),
-                    vertex([gx[x + 1], gy[y], 0.0], n),
-                    vertex([gx[x + 1], gy[y + 1], 0.0], n),
-                    vertex([gx[x], gy[y + 1], 0.0], n),
-                ],
+    let (nx, ny) = (gx.len().saturating_sub(1), gy.len().saturating_sub(1));
+    let mut blocks = Vec::new();
+    for bx in (0..nx).step_by(PLANE_BLOCK_CELLS) {
+        for by in (0..ny).step_by(PLANE_BLOCK_CELLS) {
+            let first = out.len();
+            let (x1, y1) = (
+                (bx + PLANE_BLOCK_CELLS).min(nx),
+                (by + PLANE_BLOCK_CELLS).min(ny),
             );
+            for x in bx..x1 {
+                for y in by..y1 {
+                    quad(
+                        out,
+                        [
+                            vertex([gx[x], gy[y], 0.0], n),
+                            vertex([gx[x + 1], gy[y], 0.0], n),
+                            vertex([gx[x + 1], gy[y + 1], 0.0], n),
+                            vertex([gx[x], gy[y + 1], 0.0], n),
+                        ],
+                    );
+                }
+            }
+            let (lo, hi) = ([gx[bx], gy[by]], [gx[x1], gy[y1]]);
+            let half = [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])];
+            blocks.push(PlaneBlock {
+                first,
+                count: out.len() - first,
+                centre: [lo[0] + half[0], lo[1] + half[1], 0.0],
+                radius: half[0].hypot(half[1]),
+            });
         }
     }
+    blocks
 }
 
 fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
@@ -361,7 +396,9 @@ pub(super) fn triangles(model: &MjModel, key: ShapeKey) -> Vec<Vertex> {
             let rgba = model.vis().rgba.haze;
             haze(&mut out, slices, map.haze, [rgba[0], rgba[1], rgba[2]]);
         }
-        ShapeKey::Plane(p) => plane_of(&mut out, model, p),
+        ShapeKey::Plane(p) => {
+            plane_of(&mut out, model, p);
+        }
         ShapeKey::Mesh(id) => mesh(&mut out, model, id),
     }
     out
@@ -378,9 +415,14 @@ pub(super) fn plane_geom(model: &MjModel, p: usize) -> Option<usize> {
         .map(|(g, _)| g)
 }
 
-fn plane_of(out: &mut Vec<Vertex>, model: &MjModel, p: usize) {
+/// The blocks of the `p`-th plane's grid, in the order of its triangles.
+pub(super) fn plane_blocks(model: &MjModel, p: usize) -> Vec<PlaneBlock> {
+    plane_of(&mut Vec::new(), model, p)
+}
+
+fn plane_of(out: &mut Vec<Vertex>, model: &MjModel, p: usize) -> Vec<PlaneBlock> {
     let Some(g) = plane_geom(model, p) else {
-        return;
+        return Vec::new();
     };
     let size = model.geom_size()[g];
     let matid = model.geom_matid()[g];
@@ -390,7 +432,7 @@ fn plane_of(out: &mut Vec<Vertex>, model: &MjModel, p: usize) {
     let zfar = f64::from(model.vis().map.zfar) * model.stat().extent;
     let gx = plane_grid(size[0], size[2], repeat.map(|r| r[0]), zfar);
     let gy = plane_grid(size[1], size[2], repeat.map(|r| r[1]), zfar);
-    plane(out, &gx, &gy);
+    plane(out, &gx, &gy)
 }
 
 #[cfg(test)]
@@ -451,5 +493,33 @@ mod tests {
         assert!(g.windows(2).all(|w| w[1] >= w[0]));
         // 1500 / 50 = 30 cells of 100 m, plus two empty edge cells.
         assert_eq!(g.len(), 33);
+    }
+
+    #[test]
+    fn a_planes_blocks_hold_every_cell_once_each_inside_its_sphere() {
+        let g = plane_grid(1500.0, 50.0, None, 500.0);
+        let mut out = Vec::new();
+        let blocks = plane(&mut out, &g, &g);
+        // 32 × 32 cells in 8 × 8 blocks of 4 × 4, two triangles a cell, in order.
+        assert_eq!(out.len(), 32 * 32 * 6);
+        assert_eq!(blocks.len(), 64);
+        let mut next = 0;
+        for b in &blocks {
+            assert_eq!(b.first, next);
+            assert_eq!(b.count, 4 * 4 * 6);
+            next += b.count;
+            for v in &out[b.first..b.first + b.count] {
+                let d = (v.pos[0] - b.centre[0]).hypot(v.pos[1] - b.centre[1]);
+                assert!(d <= b.radius * 1.0001, "{v:?} {b:?}");
+            }
+        }
+        assert_eq!(next, out.len());
+        // An odd grid leaves smaller blocks at its edges, still every cell once.
+        let odd = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let mut out = Vec::new();
+        let blocks = plane(&mut out, &odd, &odd);
+        assert_eq!(out.len(), 5 * 5 * 6);
+        assert_eq!(blocks.iter().map(|b| b.count).sum::<usize>(), out.len());
+        assert_eq!(blocks.len(), 4);
     }
 }
