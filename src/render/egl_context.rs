@@ -7,23 +7,25 @@
 //! suite's workers, a dataset build, the cameras drawn at once) share one EGL display,
 //! opened on first use and kept for the life of the process. They make and free their
 //! contexts one at a time and never while another thread draws (`one_at_a_time`, the
-//! exclusive side of one lock), draw in parallel with other draws of the same renderer but
-//! never beside the other renderer's (`drawing`, which takes the lock's shared side), and
-//! read their pixels back, or upload what changes, one at a time (`reading_back`). Opening
-//! and closing contexts on several threads at once against one display crashed Mesa's
-//! software driver (a SIGSEGV in `swrast_dri.so`) once in a few hundred episodes; with
-//! several contexts reading back at once it crashed inside `mjr_readPixels` in two of four
-//! runs of `tests/rco_closed_loop.rs` (four episodes of three cameras each), and still in one
-//! of eight with only the making and freeing kept apart from the draws; with the read-backs
-//! one at a time as well, in none of ten. With MuJoCo's renderer and the renderer of its own
-//! drawing at once (only `tests/own_renderer.rs` and a suite mixing renderers do),
-//! `tests/own_renderer.rs` crashed in `swrast_dri.so` under MuJoCo's `mjr_render` in two of
-//! seven runs, and in three of twelve with the own renderer's uploads taking the read-back's
-//! turn: hence the renderers' turns. Each renderer alone, on many threads, has not crashed.
+//! exclusive side of one lock); draw in parallel with other draws of the same renderer but
+//! never beside the other renderer's (`drawing`, which takes that lock's shared side); issue
+//! their draws and wait for them in parallel (`binning`, the shared side of a second lock),
+//! and read their pixels back or upload a texture one at a time with no context drawing
+//! (`mapping`, its exclusive side). The second lock is the cure: to map a resource, Mesa 22's
+//! llvmpipe walks the resource lists of every context's scenes without a lock the other
+//! contexts take while they bin draws or reset their scenes, and each crash here was a
+//! SIGSEGV at one offset of `swrast_dri.so` (the walk, `lp_scene_is_resource_referenced` by
+//! its code) reading a freed block. Before it: opening and closing contexts on several threads
+//! at once crashed once in a few hundred episodes; with several contexts reading back at once,
+//! two of four runs of `tests/rco_closed_loop.rs` crashed, one of eight with the making and
+//! freeing kept apart, none of ten with the read-backs one at a time; with MuJoCo's renderer
+//! and the renderer of its own side by side, `tests/own_renderer.rs` crashed in five of
+//! nineteen runs (none of ten with the renderers' turns); and once in about forty lone
+//! `rco bench-loop --renderer own` runs, a read-back beside another camera's draw.
 
 use std::mem::ManuallyDrop;
 use std::num::NonZeroU32;
-use std::sync::{Condvar, Mutex, MutexGuard, OnceLock, RwLock, RwLockReadGuard, RwLockWriteGuard};
+use std::sync::{Condvar, Mutex, OnceLock, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 use glutin::api::egl::config::Config;
 use glutin::api::egl::context::PossiblyCurrentContext;
@@ -50,12 +52,27 @@ pub(super) fn one_at_a_time() -> RwLockWriteGuard<'static, ()> {
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// Held while a context reads its pixels back or uploads what changes each frame: one thread
-/// at a time in the whole process.
-pub(super) fn reading_back() -> MutexGuard<'static, ()> {
-    static READ_BACK: Mutex<()> = Mutex::new(());
-    READ_BACK
-        .lock()
+/// Contexts' scenes being built and drawn (shared) against resources mapped (exclusive).
+static SCENES: RwLock<()> = RwLock::new(());
+
+/// Held while a context issues its draws and waits for them (`glFinish`, `mjr_finish`): any
+/// number of contexts at once, never while one maps a resource ([`mapping`]). Mesa 22's
+/// llvmpipe, to map a resource (a read-back, a texture upload), walks the resource lists of
+/// every context's scenes, without a lock those contexts take while they bin draws and reset
+/// their scenes: a context drawing while another read back crashed there (a SIGSEGV in
+/// `swrast_dri.so` reading a scene's freed block, at the same offset in each crash).
+pub(super) fn binning() -> RwLockReadGuard<'static, ()> {
+    SCENES
+        .read()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Held while a context reads its pixels back or uploads a texture: one context at a time,
+/// and none drawing ([`binning`]). Its own draws are finished first, so the read-back only
+/// copies.
+pub(super) fn mapping() -> RwLockWriteGuard<'static, ()> {
+    SCENES
+        .write()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 

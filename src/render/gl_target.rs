@@ -142,8 +142,13 @@ impl GlTarget {
 
         if passes.rgb || passes.depth {
             view.set_segmentation(false);
-            view.scene_mut().render(&viewport, &self.context);
-            let read_back = egl_context::reading_back();
+            {
+                let _binning = egl_context::binning();
+                view.scene_mut().render(&viewport, &self.context);
+                // SAFETY: this thread's context is current.
+                unsafe { mujoco_rs::mujoco_c::mjr_finish() };
+            }
+            let read_back = egl_context::mapping();
             self.context
                 .read_pixels(
                     passes.rgb.then_some(self.raw_rgb.as_mut_slice()),
@@ -170,8 +175,13 @@ impl GlTarget {
 
         if passes.segmentation {
             view.set_segmentation(true);
-            view.scene_mut().render(&viewport, &self.context);
-            let read_back = egl_context::reading_back();
+            {
+                let _binning = egl_context::binning();
+                view.scene_mut().render(&viewport, &self.context);
+                // SAFETY: this thread's context is current.
+                unsafe { mujoco_rs::mujoco_c::mjr_finish() };
+            }
+            let read_back = egl_context::mapping();
             let read = self
                 .context
                 .read_pixels(Some(self.raw_rgb.as_mut_slice()), None, &viewport)

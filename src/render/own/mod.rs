@@ -189,8 +189,14 @@ impl OwnTarget {
                 detail: "the renderer's programs are missing".into(),
             });
         };
+        scene_draw::refresh_materials(&mut self.materials, scene);
         // SAFETY: the context is current on this thread; the scene is one MuJoCo updated.
         unsafe {
+            if self.materials.needs_upload() {
+                let _upload = egl_context::mapping();
+                self.materials.upload(&self.gl);
+            }
+            let binning = egl_context::binning();
             self.framebuffer.clear(&self.gl);
             scene_draw::draw(
                 &scene_draw::Gpu {
@@ -204,17 +210,19 @@ impl OwnTarget {
                     objects,
                     multi_draw: self.multi_draw,
                 },
-                &mut self.materials,
+                &self.materials,
                 scene,
                 aspect,
             );
+            self.gl.finish();
+            drop(binning);
             let error = self.gl.get_error();
             if error != glow::NO_ERROR {
                 return Err(RenderError::Context {
                     detail: format!("the renderer of its own: GL error {error:#x}"),
                 });
             }
-            let _read_back = egl_context::reading_back();
+            let _read_back = egl_context::mapping();
             Ok(self
                 .framebuffer
                 .read(&self.gl, passes, self.near_m, self.far_m))

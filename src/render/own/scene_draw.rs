@@ -13,7 +13,6 @@ use super::geoms;
 use super::program::{LightKind, MAX_LIGHTS, Mode, Program};
 use super::shapes::{PlaneBlock, ShapeKey};
 use super::textures::Textures;
-use crate::render::egl_context;
 use crate::render::frustum::Frustum;
 use crate::render::objects::ObjectTable;
 
@@ -181,11 +180,28 @@ fn projection(l: f32, r: f32, b: f32, t: f32, n: f32, f: f32) -> Mat4 {
         * frustum
 }
 
-/// Draws the scene into the bound framebuffer.
+/// The scene's geoms.
+fn scene_geoms(scene: &mjvScene) -> &[mjvGeom] {
+    if scene.geoms.is_null() || scene.ngeom <= 0 {
+        &[]
+    } else {
+        // SAFETY: MuJoCo's scene holds `ngeom` valid geoms at `geoms`.
+        unsafe { std::slice::from_raw_parts(scene.geoms, scene.ngeom as usize) }
+    }
+}
+
+/// Writes the scene's colours and materials into the table (uploaded when one changed).
+pub(super) fn refresh_materials(materials: &mut MaterialTable, scene: &mjvScene) {
+    for g in scene_geoms(scene) {
+        materials.set(g);
+    }
+}
+
+/// Draws the scene into the bound framebuffer, its materials already in `materials`.
 ///
 /// # Safety
 /// `gpu.gl`'s context must be current on this thread; `scene` one MuJoCo updated.
-pub(super) unsafe fn draw(gpu: &Gpu, materials: &mut MaterialTable, scene: &mjvScene, aspect: f32) {
+pub(super) unsafe fn draw(gpu: &Gpu, materials: &MaterialTable, scene: &mjvScene, aspect: f32) {
     let gl = gpu.gl;
     // SAFETY: both cameras are plain values MuJoCo filled.
     let cam = unsafe { mjv_averageCamera(&scene.camera[0], &scene.camera[1]) };
@@ -205,24 +221,9 @@ pub(super) unsafe fn draw(gpu: &Gpu, materials: &mut MaterialTable, scene: &mjvS
         cam.frustum_near,
         cam.frustum_far,
     );
-    let geoms: &[mjvGeom] = if scene.geoms.is_null() || scene.ngeom <= 0 {
-        &[]
-    } else {
-        // SAFETY: MuJoCo's scene holds `ngeom` valid geoms at `geoms`.
-        unsafe { std::slice::from_raw_parts(scene.geoms, scene.ngeom as usize) }
-    };
-    for g in geoms {
-        materials.set(g);
-    }
+    let geoms = scene_geoms(scene);
     let flag = |f: MjtRndFlag| scene.flags[f as usize] != 0;
     unsafe {
-        if materials.needs_upload() {
-            // An upload, like a read-back, waits on the driver's shared state: one at a time
-            // (with several contexts uploading or reading at once Mesa's software driver
-            // crashed in another context's draw; see `egl_context`).
-            let _transfer = egl_context::reading_back();
-            materials.upload(gl);
-        }
         materials.bind(gl);
         for p in gpu.programs.into_iter().chain(gpu.lit_outside_spots) {
             gl.use_program(Some(p.program));
