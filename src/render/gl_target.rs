@@ -119,6 +119,15 @@ impl GlTarget {
         (self.near_m, self.far_m)
     }
 
+    /// Renders `view` into the offscreen buffer and waits for it, under the shared side of
+    /// the scenes' lock (`egl_context::binning`), so that the read-back after it only copies.
+    fn render_finished(&self, view: &mut SceneView, viewport: &MjrRectangle) {
+        let _binning = egl_context::binning();
+        view.scene_mut().render(viewport, &self.context);
+        // SAFETY: this thread's context is current (`draw` made it so).
+        unsafe { mujoco_rs::mujoco_c::mjr_finish() };
+    }
+
     /// Draws `view` (already updated for its camera) and reads back the images `passes` asks
     /// for; segmentation pixels are named through `objects`.
     ///
@@ -142,12 +151,7 @@ impl GlTarget {
 
         if passes.rgb || passes.depth {
             view.set_segmentation(false);
-            {
-                let _binning = egl_context::binning();
-                view.scene_mut().render(&viewport, &self.context);
-                // SAFETY: this thread's context is current.
-                unsafe { mujoco_rs::mujoco_c::mjr_finish() };
-            }
+            self.render_finished(view, &viewport);
             let read_back = egl_context::mapping();
             self.context
                 .read_pixels(
@@ -175,12 +179,7 @@ impl GlTarget {
 
         if passes.segmentation {
             view.set_segmentation(true);
-            {
-                let _binning = egl_context::binning();
-                view.scene_mut().render(&viewport, &self.context);
-                // SAFETY: this thread's context is current.
-                unsafe { mujoco_rs::mujoco_c::mjr_finish() };
-            }
+            self.render_finished(view, &viewport);
             let read_back = egl_context::mapping();
             let read = self
                 .context

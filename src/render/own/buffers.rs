@@ -297,11 +297,7 @@ impl StaticBatch {
         let mut all = Indexed::default();
         let mut pieces = Vec::new();
         for (shows, vertices) in by_tile.into_values().flatten() {
-            let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
-            for v in &vertices {
-                lo = lo.min(Vec3::from(v.pos));
-                hi = hi.max(Vec3::from(v.pos));
-            }
+            let (lo, hi) = bounds(&vertices);
             pieces.push(Piece {
                 first: all.len() as i32,
                 count: vertices.len() as i32,
@@ -348,6 +344,14 @@ pub(super) fn shown(piece: &Piece, drawn: &[Option<usize>]) -> bool {
     }
 }
 
+/// The corners of the box around the vertices.
+fn bounds(vertices: &[Vertex]) -> (Vec3, Vec3) {
+    vertices.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), v| (lo.min(Vec3::from(v.pos)), hi.max(Vec3::from(v.pos))),
+    )
+}
+
 /// The square of the batch's order that a point lies in.
 fn tile_of(x: f32, y: f32) -> (i64, i64) {
     ((x / TILE_M).floor() as i64, (y / TILE_M).floor() as i64)
@@ -359,10 +363,7 @@ fn tile_of(x: f32, y: f32) -> (i64, i64) {
 /// the camera culls what lies behind it or out of sight instead of drawing the whole town's
 /// every frame. Within a part the triangles keep their order.
 fn split_into_tiles(vertices: Vec<Vertex>) -> Vec<Vec<Vertex>> {
-    let (lo, hi) = vertices.iter().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(lo, hi), v| (lo.min(Vec3::from(v.pos)), hi.max(Vec3::from(v.pos))),
-    );
+    let (lo, hi) = bounds(&vertices);
     let extent = hi - lo;
     if vertices.len() < 3 || extent.x.max(extent.y) <= TILE_M {
         return vec![vertices];
