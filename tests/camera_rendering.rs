@@ -229,3 +229,47 @@ fn renderers_on_many_threads_at_once_agree_and_do_not_crash() {
         }
     });
 }
+
+/// Contexts made and freed on several threads while the others draw and read back: the
+/// pattern of a suite's workers or two tests starting episodes at once, each with three
+/// cameras. A crash here is a SIGSEGV of the whole test binary. Heavy: about two minutes.
+#[test]
+#[ignore = "heavy: six threads making, drawing with and freeing 40 renderers each; run with --ignored"]
+fn contexts_made_and_freed_beside_draws_do_not_crash() {
+    const THREADS: usize = 6;
+    const ROUNDS: usize = 40;
+    const FRAMES: usize = 3;
+    let config = RenderConfig {
+        width: 160,
+        height: 120,
+        preset: RenderPreset::Fast,
+        lod: None,
+        renderer: Default::default(),
+    };
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..THREADS)
+            .map(|t| {
+                scope.spawn(move || {
+                    let mut sim = sim_before_pedestrian();
+                    let camera = sim.ego().cameras[t % 3];
+                    let mut pixels = 0;
+                    for _ in 0..ROUNDS {
+                        let mut renderer =
+                            CameraRenderer::new(sim.model(), config).expect("EGL context");
+                        for _ in 0..FRAMES {
+                            let frame = renderer
+                                .render(sim.data_mut(), camera, Passes::ALL)
+                                .expect("renders");
+                            pixels += frame.rgb.len() / 3;
+                        }
+                    }
+                    pixels
+                })
+            })
+            .collect();
+        for worker in workers {
+            let pixels = worker.join().expect("the rendering thread ends");
+            assert_eq!(pixels, ROUNDS * FRAMES * 160 * 120);
+        }
+    });
+}

@@ -5,27 +5,27 @@
 //! The context is `!Send`: it and every MuJoCo rendering object made while it is current
 //! live on one thread. Renderers on many threads at once (the test harness's threads, a
 //! suite's workers, a dataset build, the cameras drawn at once) share one EGL display,
-//! opened on first use and kept for the life of the process. They make and free their
-//! contexts one at a time and never while another thread draws (`one_at_a_time`, the
-//! exclusive side of one lock); draw in parallel with other draws of the same renderer but
-//! never beside the other renderer's (`drawing`, which takes that lock's shared side); issue
-//! their draws and wait for them in parallel (`binning`, the shared side of a second lock),
-//! and read their pixels back or upload a texture one at a time with no context drawing
-//! (`mapping`, its exclusive side). The second lock is the cure: to map a resource, Mesa 22's
-//! llvmpipe walks the resource lists of every context's scenes without a lock the other
-//! contexts take while they bin draws or reset their scenes, and each crash here was a
-//! SIGSEGV at one offset of `swrast_dri.so` (the walk, `lp_scene_is_resource_referenced` by
-//! its code) reading a freed block. Before it: opening and closing contexts on several threads
-//! at once crashed once in a few hundred episodes; with several contexts reading back at once,
-//! two of four runs of `tests/rco_closed_loop.rs` crashed, one of eight with the making and
-//! freeing kept apart, none of ten with the read-backs one at a time; with MuJoCo's renderer
-//! and the renderer of its own side by side, `tests/own_renderer.rs` crashed in five of
-//! nineteen runs (none of ten with the renderers' turns); and once in about forty lone
-//! `rco bench-loop --renderer own` runs, a read-back beside another camera's draw.
+//! opened on first use and kept for the life of the process. Every GL call of every context
+//! is made under one lock (`gl_calls`), one thread at a time; only the wait for a context's
+//! flushed draws is made without it (`gl_wait`), so one camera's rasterisation overlaps the
+//! next one's binning.
+//!
+//! Why: in `llvmpipe_flush_resource` Mesa 22's llvmpipe walks the resource lists of every
+//! context's scenes, holding a lock that those contexts do not take while they bin draws into
+//! their scenes or free them. Draws call it, not only read-backs and uploads: under `gdb`, a
+//! breakpoint on the walk stopped inside `mjr_render` in about half its hits, at a
+//! constant-buffer update. Each crash here was a SIGSEGV at one offset of `swrast_dri.so`
+//! (the walk, `lp_scene_is_resource_referenced` by its code) reading a freed block. Draws in
+//! parallel with only read-backs and uploads kept apart (the cure before this one) still
+//! crashed: once in the CI's run of `tests/fair_baselines.rs`, once in a lone closed-loop
+//! episode. Before that: opening and closing contexts on several threads at once crashed once
+//! in a few hundred episodes; several contexts reading back at once crashed two of four runs
+//! of `tests/rco_closed_loop.rs`; MuJoCo's renderer beside the renderer of its own crashed
+//! five of nineteen runs of `tests/own_renderer.rs`.
 
 use std::mem::ManuallyDrop;
 use std::num::NonZeroU32;
-use std::sync::{Condvar, Mutex, OnceLock, RwLock, RwLockReadGuard, RwLockWriteGuard};
+use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use glutin::api::egl::config::Config;
 use glutin::api::egl::context::PossiblyCurrentContext;
@@ -38,116 +38,23 @@ use glutin::prelude::*;
 use glutin::surface::{PbufferSurface, SurfaceAttributesBuilder};
 
 use super::RenderError;
-use super::preset::Renderer;
 
-/// Contexts' lives (exclusive) against their draws (shared).
-static LIFECYCLE: RwLock<()> = RwLock::new(());
+/// Every GL call of every context in the process, one thread at a time (see [`gl_calls`]).
+static GL_CALLS: Mutex<()> = Mutex::new(());
 
-/// Held while a GL context, or MuJoCo's objects in one, are made or freed: one thread at a
-/// time in the whole process, and no thread drawing.
-pub(super) fn one_at_a_time() -> RwLockWriteGuard<'static, ()> {
+/// Held around every GL call a context makes (made current, made and freed, its draws
+/// issued and flushed, its pixels read back, its textures and buffers uploaded): one thread
+/// in the whole process at a time. Only the wait for a context's flushed draws
+/// ([`super::gl_wait::Issued::wait`]) is made without it, so one context's rasterisation
+/// still overlaps another's binning. Mesa 22's llvmpipe walks the resource lists of every
+/// context's scenes, with no lock that those contexts take while they change them, in each
+/// `llvmpipe_flush_resource`: not only in read-backs and uploads but in draws too (a
+/// constant-buffer update inside `mjr_render` does it).
+pub(super) fn gl_calls() -> MutexGuard<'static, ()> {
     // A panic while held poisons nothing that the lock protects (it guards no data).
-    LIFECYCLE
-        .write()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-/// Contexts' scenes being built and drawn (shared) against resources mapped (exclusive).
-static SCENES: RwLock<()> = RwLock::new(());
-
-/// Held while a context issues its draws and waits for them (`glFinish`, `mjr_finish`): any
-/// number of contexts at once, never while one maps a resource ([`mapping`]). Mesa 22's
-/// llvmpipe, to map a resource (a read-back, a texture upload), walks the resource lists of
-/// every context's scenes, without a lock those contexts take while they bin draws and reset
-/// their scenes: a context drawing while another read back crashed there (a SIGSEGV in
-/// `swrast_dri.so` reading a scene's freed block, at the same offset in each crash).
-pub(super) fn binning() -> RwLockReadGuard<'static, ()> {
-    SCENES
-        .read()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-/// Held while a context reads its pixels back or uploads a texture: one context at a time,
-/// and none drawing ([`binning`]). Its own draws are finished first, so the read-back only
-/// copies.
-pub(super) fn mapping() -> RwLockWriteGuard<'static, ()> {
-    SCENES
-        .write()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-/// The slot of `renderer` in [`Turns::waiting`], and the other renderer's.
-fn slots(renderer: Renderer) -> (usize, usize) {
-    match renderer {
-        Renderer::Mujoco => (0, 1),
-        Renderer::Own => (1, 0),
-    }
-}
-
-/// Whose turn it is to draw: the renderer drawing now, how many of its draws are under way,
-/// and how many draws of each renderer wait (MuJoCo's, the own).
-#[derive(Debug)]
-struct Turns {
-    renderer: Option<Renderer>,
-    inside: usize,
-    waiting: [usize; 2],
-}
-
-static TURNS: Mutex<Turns> = Mutex::new(Turns {
-    renderer: None,
-    inside: 0,
-    waiting: [0, 0],
-});
-static TURN_CHANGED: Condvar = Condvar::new();
-
-/// A draw's turn (see [`drawing`]): held until dropped.
-#[derive(Debug)]
-pub(super) struct DrawTurn {
-    // Dropped after the turn is given back (fields drop in order).
-    _lifecycle: RwLockReadGuard<'static, ()>,
-}
-
-impl Drop for DrawTurn {
-    fn drop(&mut self) {
-        let mut turns = TURNS
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        turns.inside = turns.inside.saturating_sub(1);
-        if turns.inside == 0 {
-            turns.renderer = None;
-            TURN_CHANGED.notify_all();
-        }
-    }
-}
-
-/// Held while a context of `renderer` draws and reads back: any number of threads of one
-/// renderer at once, never beside a draw of the other renderer (a draw of MuJoCo's renderer
-/// beside one of the renderer of its own crashed Mesa's software driver in a quarter of the
-/// runs of `tests/own_renderer.rs`, while either alone on many threads did not), and never
-/// while a context is made or freed. A renderer waiting gets the next turn: draws of the one
-/// drawing that arrive after it wait too.
-pub(super) fn drawing(renderer: Renderer) -> DrawTurn {
-    let mut turns = TURNS
+    GL_CALLS
         .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
-    let (mine, theirs) = slots(renderer);
-    turns.waiting[mine] += 1;
-    while !(turns.renderer.is_none()
-        || (turns.renderer == Some(renderer) && turns.waiting[theirs] == 0))
-    {
-        turns = TURN_CHANGED
-            .wait(turns)
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-    }
-    turns.waiting[mine] -= 1;
-    turns.renderer = Some(renderer);
-    turns.inside += 1;
-    drop(turns);
-    DrawTurn {
-        _lifecycle: LIFECYCLE
-            .read()
-            .unwrap_or_else(std::sync::PoisonError::into_inner),
-    }
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// The process's EGL display and the config its contexts use.
@@ -259,7 +166,7 @@ fn context_on(
 /// A current-able headless GL context.
 #[derive(Debug)]
 pub struct HeadlessGl {
-    /// Released and destroyed in `drop`, under `one_at_a_time`.
+    /// Released and destroyed in `drop`, under `gl_calls`.
     context: ManuallyDrop<PossiblyCurrentContext>,
     surface: ManuallyDrop<Option<Surface<PbufferSurface>>>,
     device: String,
@@ -273,7 +180,7 @@ impl HeadlessGl {
     /// [`RenderError::NoEgl`] when EGL is missing or no device opens a context, with what each
     /// device answered.
     pub fn open() -> Result<Self, RenderError> {
-        let _one = one_at_a_time();
+        let _gl = gl_calls();
         let shared = shared_display()?;
         let (context, surface, device) = context_on(shared).map_err(|e| RenderError::NoEgl {
             detail: format!("{}: {e}", shared.name),
@@ -315,7 +222,7 @@ impl HeadlessGl {
 
 impl Drop for HeadlessGl {
     fn drop(&mut self) {
-        let _one = one_at_a_time();
+        let _gl = gl_calls();
         // Not current anywhere when destroyed, so EGL frees it now, not at this thread's end.
         if let Err(e) = self.context.make_not_current_in_place() {
             log::warn!("releasing the GL context: {e}");
@@ -340,49 +247,5 @@ fn describe(device: &Device) -> String {
             .or(device.vendor())
             .unwrap_or("unnamed EGL device")
             .to_owned()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::sync::atomic::{AtomicUsize, Ordering};
-
-    #[test]
-    fn draws_of_one_renderer_share_a_turn_and_never_meet_the_others() {
-        // Threads of both renderers take turns many times; a draw counts itself in while it
-        // holds the turn and checks that no draw of the other renderer is in.
-        static INSIDE: [AtomicUsize; 2] = [AtomicUsize::new(0), AtomicUsize::new(0)];
-        static MOST_AT_ONCE: [AtomicUsize; 2] = [AtomicUsize::new(0), AtomicUsize::new(0)];
-        let met = AtomicUsize::new(0);
-        std::thread::scope(|scope| {
-            for t in 0..6 {
-                let renderer = if t % 2 == 0 {
-                    Renderer::Mujoco
-                } else {
-                    Renderer::Own
-                };
-                let met = &met;
-                scope.spawn(move || {
-                    let (mine, theirs) = slots(renderer);
-                    for _ in 0..300 {
-                        let _turn = drawing(renderer);
-                        let now = INSIDE[mine].fetch_add(1, Ordering::SeqCst) + 1;
-                        MOST_AT_ONCE[mine].fetch_max(now, Ordering::SeqCst);
-                        if INSIDE[theirs].load(Ordering::SeqCst) > 0 {
-                            met.fetch_add(1, Ordering::SeqCst);
-                        }
-                        std::thread::sleep(std::time::Duration::from_micros(50));
-                        INSIDE[mine].fetch_sub(1, Ordering::SeqCst);
-                    }
-                });
-            }
-        });
-        assert_eq!(met.load(Ordering::SeqCst), 0, "the renderers drew at once");
-        // Three threads of a renderer did draw together at times (the turn is shared).
-        assert!(
-            MOST_AT_ONCE.iter().any(|m| m.load(Ordering::SeqCst) > 1),
-            "draws of one renderer never shared a turn"
-        );
     }
 }

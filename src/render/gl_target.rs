@@ -14,13 +14,16 @@ use mujoco_rs::prelude::*;
 use super::RenderError;
 use super::egl_context::{self, HeadlessGl};
 use super::frame::{CameraFrame, Passes};
+use super::gl_wait::Issued;
 use super::objects::ObjectTable;
-use super::preset::{RenderConfig, Renderer};
+use super::preset::RenderConfig;
 use super::scene_view::SceneView;
 
 /// A GL context with MuJoCo's rendering objects, sized for one image configuration.
 pub(crate) struct GlTarget {
     context: ManuallyDrop<MjrContext>,
+    /// The context's GL functions, for the fences MuJoCo's API has none of.
+    functions: glow::Context,
     gl: HeadlessGl,
     config: RenderConfig,
     near_m: f32,
@@ -31,7 +34,7 @@ pub(crate) struct GlTarget {
 
 impl Drop for GlTarget {
     fn drop(&mut self) {
-        let _one = egl_context::one_at_a_time();
+        let _gl = egl_context::gl_calls();
         match self.gl.make_current() {
             // SAFETY: dropped once, here, with its own GL context current.
             Ok(()) => unsafe { ManuallyDrop::drop(&mut self.context) },
@@ -88,18 +91,23 @@ impl GlTarget {
     /// [`RenderError::NoEgl`] when no headless GL context can be opened.
     pub(crate) fn new(render_model: &MjModel, config: RenderConfig) -> Result<Self, RenderError> {
         let gl = HeadlessGl::open()?;
-        let mut context = {
-            let _one = egl_context::one_at_a_time();
+        let (context, functions) = {
+            let _gl = egl_context::gl_calls();
             // SAFETY: `gl` was just made current on this thread and outlives `context` (field
             // order); `drop` frees it with `gl` current.
-            unsafe { MjrContext::new(render_model) }
+            let mut context = unsafe { MjrContext::new(render_model) };
+            context.offscreen();
+            // SAFETY: the context is current on this thread; the loader gives its functions.
+            let functions =
+                unsafe { glow::Context::from_loader_function_cstr(|s| gl.proc_address(s)) };
+            (context, functions)
         };
-        context.offscreen();
         let extent = render_model.stat().extent as f32;
         let map = &render_model.vis().map;
         let pixels = (config.width * config.height) as usize;
         Ok(Self {
             context: ManuallyDrop::new(context),
+            functions,
             gl,
             config,
             near_m: map.znear * extent,
@@ -119,13 +127,29 @@ impl GlTarget {
         (self.near_m, self.far_m)
     }
 
-    /// Renders `view` into the offscreen buffer and waits for it, under the shared side of
-    /// the scenes' lock (`egl_context::binning`), so that the read-back after it only copies.
-    fn render_finished(&self, view: &mut SceneView, viewport: &MjrRectangle) {
-        let _binning = egl_context::binning();
-        view.scene_mut().render(viewport, &self.context);
-        // SAFETY: this thread's context is current (`draw` made it so).
-        unsafe { mujoco_rs::mujoco_c::mjr_finish() };
+    /// Renders `view` into the offscreen buffer under the GL lock and waits for it without
+    /// the lock (`gl_wait`); the read-back after it only copies.
+    fn render_finished(
+        &self,
+        view: &mut SceneView,
+        viewport: &MjrRectangle,
+    ) -> Result<Issued, RenderError> {
+        let issued = {
+            let _gl = egl_context::gl_calls();
+            self.gl.make_current()?;
+            view.scene_mut().render(viewport, &self.context);
+            // SAFETY: this thread's context is current and the GL lock is held.
+            unsafe { Issued::fence(&self.functions)? }
+        };
+        // SAFETY: this thread's context made the fence and is current.
+        let waited = unsafe { issued.wait(&self.functions) };
+        if let Err(e) = waited {
+            let _gl = egl_context::gl_calls();
+            // SAFETY: as above, with the GL lock held.
+            unsafe { issued.delete(&self.functions) };
+            return Err(e);
+        }
+        Ok(issued)
     }
 
     /// Draws `view` (already updated for its camera) and reads back the images `passes` asks
@@ -139,8 +163,6 @@ impl GlTarget {
         objects: &ObjectTable,
         passes: Passes,
     ) -> Result<CameraFrame, RenderError> {
-        let _drawing = egl_context::drawing(Renderer::Mujoco);
-        self.gl.make_current()?;
         let (w, h) = (self.config.width as usize, self.config.height as usize);
         let viewport = MjrRectangle::new(0, 0, w as i32, h as i32);
         let mut frame = CameraFrame {
@@ -151,8 +173,10 @@ impl GlTarget {
 
         if passes.rgb || passes.depth {
             view.set_segmentation(false);
-            self.render_finished(view, &viewport);
-            let read_back = egl_context::mapping();
+            let issued = self.render_finished(view, &viewport)?;
+            let read_back = egl_context::gl_calls();
+            // SAFETY: this thread's context made the fence; the GL lock is held.
+            unsafe { issued.delete(&self.functions) };
             self.context
                 .read_pixels(
                     passes.rgb.then_some(self.raw_rgb.as_mut_slice()),
@@ -179,8 +203,17 @@ impl GlTarget {
 
         if passes.segmentation {
             view.set_segmentation(true);
-            self.render_finished(view, &viewport);
-            let read_back = egl_context::mapping();
+            let issued = self.render_finished(view, &viewport);
+            let issued = match issued {
+                Ok(issued) => issued,
+                Err(e) => {
+                    view.set_segmentation(false);
+                    return Err(e);
+                }
+            };
+            let read_back = egl_context::gl_calls();
+            // SAFETY: this thread's context made the fence; the GL lock is held.
+            unsafe { issued.delete(&self.functions) };
             let read = self
                 .context
                 .read_pixels(Some(self.raw_rgb.as_mut_slice()), None, &viewport)

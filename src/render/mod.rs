@@ -9,6 +9,7 @@ pub(crate) mod egl_context;
 pub mod frame;
 pub mod frustum;
 mod gl_target;
+mod gl_wait;
 pub mod image_files;
 mod lod;
 pub mod objects;

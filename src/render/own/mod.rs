@@ -26,9 +26,10 @@ use self::textures::Textures;
 use super::RenderError;
 use super::egl_context::{self, HeadlessGl};
 use super::frame::{CameraFrame, Passes};
+use super::gl_wait::Issued;
 use super::lod::LevelsOfDetail;
 use super::objects::ObjectTable;
-use super::preset::{RenderConfig, Renderer};
+use super::preset::RenderConfig;
 use super::scene_view::SceneView;
 
 /// The GL side of the renderer of its own, on one thread's context.
@@ -50,7 +51,7 @@ pub(crate) struct OwnTarget {
 
 impl Drop for OwnTarget {
     fn drop(&mut self) {
-        let _one = egl_context::one_at_a_time();
+        let _gl = egl_context::gl_calls();
         if let Err(e) = self.headless.make_current() {
             log::warn!("leaking the renderer's GL objects: {e}");
             return;
@@ -84,7 +85,7 @@ impl OwnTarget {
         objects: &ObjectTable,
     ) -> Result<Self, RenderError> {
         let headless = HeadlessGl::open()?;
-        let _one = egl_context::one_at_a_time();
+        let _gl = egl_context::gl_calls();
         // SAFETY: the context was just made current on this thread; the loader gives its
         // functions.
         let gl = unsafe { glow::Context::from_loader_function_cstr(|s| headless.proc_address(s)) };
@@ -157,7 +158,7 @@ impl OwnTarget {
         objects: &ObjectTable,
         passes: Passes,
     ) -> Result<CameraFrame, RenderError> {
-        let _drawing = egl_context::drawing(Renderer::Own);
+        let gl_calls = egl_context::gl_calls();
         self.headless.make_current()?;
         let scene = view.scene().ffi();
         let aspect = self.config_aspect();
@@ -190,13 +191,12 @@ impl OwnTarget {
             });
         };
         scene_draw::refresh_materials(&mut self.materials, scene);
-        // SAFETY: the context is current on this thread; the scene is one MuJoCo updated.
-        unsafe {
+        // SAFETY: the context is current on this thread and the GL lock is held; the scene
+        // is one MuJoCo updated.
+        let issued = unsafe {
             if self.materials.needs_upload() {
-                let _upload = egl_context::mapping();
                 self.materials.upload(&self.gl);
             }
-            let binning = egl_context::binning();
             self.framebuffer.clear(&self.gl);
             scene_draw::draw(
                 &scene_draw::Gpu {
@@ -214,15 +214,22 @@ impl OwnTarget {
                 scene,
                 aspect,
             );
-            self.gl.finish();
-            drop(binning);
+            Issued::fence(&self.gl)?
+        };
+        drop(gl_calls);
+        // SAFETY: this thread's context made the fence and is current.
+        let waited = unsafe { issued.wait(&self.gl) };
+        let _read_back = egl_context::gl_calls();
+        // SAFETY: the context is current on this thread and the GL lock is held.
+        unsafe {
+            issued.delete(&self.gl);
+            waited?;
             let error = self.gl.get_error();
             if error != glow::NO_ERROR {
                 return Err(RenderError::Context {
                     detail: format!("the renderer of its own: GL error {error:#x}"),
                 });
             }
-            let _read_back = egl_context::mapping();
             Ok(self
                 .framebuffer
                 .read(&self.gl, passes, self.near_m, self.far_m))
