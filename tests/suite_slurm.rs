@@ -253,8 +253,10 @@ fn the_kubernetes_manifest_is_an_indexed_job() {
             "2"
         ]
     );
-    assert_eq!(c["env"][0]["name"], "LP_NUM_THREADS");
-    assert_eq!(c["env"][0]["value"], "0");
+    assert!(
+        c.get("env").is_none(),
+        "llvmpipe keeps its own threads: {c}"
+    );
     assert_eq!(c["volumeMounts"][0]["mountPath"], "/results");
     assert_eq!(
         pod["volumes"][0]["persistentVolumeClaim"]["claimName"],
@@ -279,13 +281,11 @@ fn the_kubernetes_manifest_is_an_indexed_job() {
     );
 }
 
-/// `rco suite run --jobs N`: with several workers llvmpipe is held to each worker's thread
-/// (`LP_NUM_THREADS=0` in the process the workers run in) unless the user set it, and each
-/// episode draws its cameras one after another; one worker
-/// leaves the environment alone and draws each episode's cameras at once. An empty shard, so
-/// nothing renders.
+/// `rco suite run --jobs N`: the environment is left alone (`LP_NUM_THREADS` is reported as
+/// the user set it, and not set otherwise), and with several workers each episode draws its
+/// cameras one after another, with one at once. An empty shard, so nothing renders.
 #[test]
-fn several_workers_hold_llvmpipe_to_their_threads_and_draw_cameras_in_turn() {
+fn several_workers_draw_cameras_in_turn_and_leave_llvmpipe_alone() {
     let tmp = tempfile::tempdir().expect("scratch");
     let suite = tmp.path().join("one.toml");
     std::fs::write(
@@ -314,14 +314,15 @@ fn several_workers_hold_llvmpipe_to_their_threads_and_draw_cameras_in_turn() {
     };
     let (two, said) = run("2", None);
     assert_eq!(two["in_shard"], 0);
-    assert_eq!(two["lp_num_threads"], "0");
+    assert!(two["lp_num_threads"].is_null(), "{two}");
     assert_eq!(
         two["render_threads"], 1,
         "cameras one after another beside other workers"
     );
-    assert!(said.contains("2 worker(s) (LP_NUM_THREADS=0)"), "{said}");
-    let (theirs, _) = run("2", Some("4"));
+    assert!(said.contains("2 worker(s), into"), "{said}");
+    let (theirs, said) = run("2", Some("4"));
     assert_eq!(theirs["lp_num_threads"], "4", "the user's value stays");
+    assert!(said.contains("2 worker(s) (LP_NUM_THREADS=4)"), "{said}");
     let (one, said) = run("1", None);
     assert!(one["lp_num_threads"].is_null(), "{one}");
     assert_eq!(

@@ -23,7 +23,7 @@ use super::scene_view::SceneView;
 pub(crate) struct GlTarget {
     context: ManuallyDrop<MjrContext>,
     /// The context's GL functions, for the fences MuJoCo's API has none of.
-    functions: glow::Context,
+    functions: Box<glow::Context>,
     gl: HeadlessGl,
     config: RenderConfig,
     near_m: f32,
@@ -98,8 +98,9 @@ impl GlTarget {
             let mut context = unsafe { MjrContext::new(render_model) };
             context.offscreen();
             // SAFETY: the context is current on this thread; the loader gives its functions.
-            let functions =
-                unsafe { glow::Context::from_loader_function_cstr(|s| gl.proc_address(s)) };
+            let functions = Box::new(unsafe {
+                glow::Context::from_loader_function_cstr(|s| gl.proc_address(s))
+            });
             (context, functions)
         };
         let extent = render_model.stat().extent as f32;

@@ -1,11 +1,14 @@
 //! Several cameras drawn at once: one GL context per camera, each on a thread of its own.
 //!
-//! On a software rasteriser (Mesa's llvmpipe) a draw is two halves that take turns: the
-//! calling thread walks the scene and transforms its vertices, then llvmpipe's threads fill the
-//! pixels while the caller waits in the read-back. One camera after another therefore keeps
-//! about one core busy. Here the scenes are updated on the caller's thread, one camera after
-//! another (MuJoCo's `mjv_updateScene` may use the model data's scratch stack, so it never runs
-//! twice at once), and handed to the cameras' threads, which draw and read back in parallel.
+//! On a software rasteriser (Mesa's llvmpipe) a draw is two halves: the calling thread walks
+//! the scene and transforms its vertices (binning), then llvmpipe's threads fill the pixels
+//! while the caller waits. One camera after another therefore keeps about one core busy. Here
+//! the scenes are updated on the caller's thread, one camera after another (MuJoCo's
+//! `mjv_updateScene` may use the model data's scratch stack, so it never runs twice at once),
+//! and handed to the cameras' threads. Their GL calls still go one at a time (the process's GL
+//! lock, `egl_context::gl_calls`: llvmpipe is not safe with contexts binning at once), but each
+//! waits for its pixels without the lock, so one camera's pixels are filled while the next
+//! one bins.
 //!
 //! The images are the ones [`CameraRenderer`](super::CameraRenderer) makes, bit for bit: each
 //! camera's scene and context are the same as the sequential renderer's, and a draw reads

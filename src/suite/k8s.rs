@@ -44,12 +44,6 @@ pub fn dns_label(text: &str) -> String {
 /// The Indexed Job.
 pub fn k8s_job(o: &K8sOptions) -> Value {
     let n = o.shards.max(1);
-    // Several workers share the pod's CPUs: llvmpipe is held to each worker's thread.
-    let env = if o.jobs > 1 {
-        json!([{ "name": "LP_NUM_THREADS", "value": "0" }])
-    } else {
-        json!([])
-    };
     json!({
         "apiVersion": "batch/v1",
         "kind": "Job",
@@ -72,7 +66,6 @@ pub fn k8s_job(o: &K8sOptions) -> Value {
                             "rco", "suite", "run", o.suite, "--out", o.out,
                             "--shard-count", n.to_string(), "--jobs", o.jobs.max(1).to_string(),
                         ],
-                        "env": env,
                         "resources": {
                             "requests": { "cpu": o.cpus.max(1).to_string() },
                         },

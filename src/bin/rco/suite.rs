@@ -83,8 +83,7 @@ struct RunArgs {
     #[arg(long)]
     shard_count: Option<u32>,
     /// Episodes at once, each on its own thread with its own GL context; with more than one,
-    /// LP_NUM_THREADS=0 is set (unless already set) to hold llvmpipe to each worker's thread,
-    /// and each episode draws its cameras one after another.
+    /// each episode draws its cameras one after another (LP_NUM_THREADS is no longer set).
     #[arg(long, default_value_t = 1)]
     jobs: usize,
     /// Run episodes whose record says they failed again.
@@ -276,25 +275,19 @@ fn shard_of(args: &RunArgs) -> anyhow::Result<Shard> {
     Ok(Shard::ALL)
 }
 
-/// With several workers, holds llvmpipe to each worker's own thread (`LP_NUM_THREADS=0`: it
-/// rasterises in the calling thread, one thread per worker) unless the user set it; returns
-/// the value the workers run with. Measured against one rasterising thread per context
-/// (`LP_NUM_THREADS=1`): `rco suite run suites/smoke.toml --jobs 2` took 25.7–26.3 s with 0
-/// and 32.1–32.8 s with 1 (alternated twice, AMD EPYC host), though two `rco bench-loop`
-/// processes at once ran faster with 1 (or the default) than with 0.
-fn hold_llvmpipe(jobs: usize) -> Option<String> {
-    const VAR: &str = "LP_NUM_THREADS";
-    if jobs > 1 && std::env::var_os(VAR).is_none() {
-        // SAFETY: called on the main thread before any other thread of this process starts
-        // (the workers, the signal flags and the GL contexts all come later), so nothing reads
-        // the environment concurrently.
-        unsafe { std::env::set_var(VAR, "0") };
-    }
-    std::env::var(VAR).ok()
+/// What the workers' llvmpipe runs with (`LP_NUM_THREADS`): the user's value, or none
+/// (llvmpipe's own threads, one per core). It was set to 0 with several workers while their
+/// draws could bin in parallel; since every GL call of the process takes one lock
+/// (`render::egl_context`), 0 would rasterise under that lock too, and llvmpipe's own threads
+/// rasterise outside it: `rco suite run S --jobs 2` (six 60-s episodes) took 163.7 and 146.2 s
+/// with 0 against 134.9 and 110.3 s without, MuJoCo's renderer, and 69.6 and 76.3 s against
+/// 60.4 and 61.9 s with the own renderer and levels of detail (alternated, AMD EPYC).
+fn llvmpipe_threads() -> Option<String> {
+    std::env::var("LP_NUM_THREADS").ok()
 }
 
 fn run(args: RunArgs) -> anyhow::Result<()> {
-    let lp_num_threads = hold_llvmpipe(args.jobs);
+    let lp_num_threads = llvmpipe_threads();
     let shard = shard_of(&args)?;
     let (s, episodes) = load(&args.suite)?;
     let manifest = suite::Manifest::of(&s.file.name, &s.origin, &episodes);

@@ -91,88 +91,72 @@ impl Framebuffer {
         }
     }
 
-    /// Reads back what `passes` asks for. `object_of_id` maps a drawn id to the frame's
-    /// segmentation value; depth is converted with the clip range `near_m`..`far_m`.
+    /// Reads back the images `passes` asks for into this framebuffer's buffers (the GL part
+    /// of a read-back; [`Framebuffer::frame`] turns them into a frame without GL).
     ///
     /// # Safety
     /// `gl`'s context must be current on this thread, with this framebuffer drawn.
-    pub(super) unsafe fn read(
-        &mut self,
-        gl: &glow::Context,
-        passes: Passes,
-        near_m: f32,
-        far_m: f32,
-    ) -> CameraFrame {
-        let (w, h) = (self.width as usize, self.height as usize);
-        let mut frame = CameraFrame {
-            width: self.width as u32,
-            height: self.height as u32,
-            ..CameraFrame::default()
+    pub(super) unsafe fn read(&mut self, gl: &glow::Context, passes: Passes) {
+        let (width, height) = (self.width, self.height);
+        // SAFETY: the caller's contract; `into` holds a whole image of that format.
+        let read = |gl: &glow::Context, format, kind, into: &mut Vec<u8>| unsafe {
+            gl.read_pixels(
+                0,
+                0,
+                width,
+                height,
+                format,
+                kind,
+                glow::PixelPackData::Slice(Some(into)),
+            );
         };
         unsafe {
             gl.bind_framebuffer(glow::READ_FRAMEBUFFER, Some(self.fbo));
             gl.pixel_store_i32(glow::PACK_ALIGNMENT, 1);
             if passes.rgb {
                 gl.read_buffer(glow::COLOR_ATTACHMENT0);
-                gl.read_pixels(
-                    0,
-                    0,
-                    self.width,
-                    self.height,
-                    glow::RGBA,
-                    glow::UNSIGNED_BYTE,
-                    glow::PixelPackData::Slice(Some(&mut self.rgba)),
-                );
-                let mut rgb = Vec::with_capacity(w * h * 3);
-                for r in (0..h).rev() {
-                    for px in self.rgba[r * w * 4..(r + 1) * w * 4].chunks_exact(4) {
-                        rgb.extend_from_slice(&px[..3]);
-                    }
-                }
-                frame.rgb = rgb;
+                read(gl, glow::RGBA, glow::UNSIGNED_BYTE, &mut self.rgba);
             }
             if passes.segmentation {
                 gl.read_buffer(glow::COLOR_ATTACHMENT1);
-                gl.read_pixels(
-                    0,
-                    0,
-                    self.width,
-                    self.height,
-                    glow::RED_INTEGER,
-                    glow::INT,
-                    glow::PixelPackData::Slice(Some(&mut self.ids)),
-                );
-                let mut ids = Vec::with_capacity(w * h);
-                for r in (0..h).rev() {
-                    for px in self.ids[r * w * 4..(r + 1) * w * 4].chunks_exact(4) {
-                        ids.push(i32::from_ne_bytes([px[0], px[1], px[2], px[3]]));
-                    }
-                }
-                frame.segmentation = ids;
+                read(gl, glow::RED_INTEGER, glow::INT, &mut self.ids);
             }
             if passes.depth {
-                gl.read_pixels(
-                    0,
-                    0,
-                    self.width,
-                    self.height,
-                    glow::DEPTH_COMPONENT,
-                    glow::FLOAT,
-                    glow::PixelPackData::Slice(Some(&mut self.depth)),
-                );
-                let mut depth = Vec::with_capacity(w * h);
-                for r in (0..h).rev() {
-                    for px in self.depth[r * w * 4..(r + 1) * w * 4].chunks_exact(4) {
-                        let reversed = f32::from_ne_bytes([px[0], px[1], px[2], px[3]]);
-                        // Reversed depth (1 at the near plane); MuJoCo's read-back gives
-                        // 1 − this, which the same conversion as its renderer's turns to metres.
-                        let d = 1.0 - reversed;
-                        depth.push(near_m / (1.0 - d * (1.0 - near_m / far_m)));
-                    }
-                }
-                frame.depth_m = depth;
+                read(gl, glow::DEPTH_COMPONENT, glow::FLOAT, &mut self.depth);
             }
             gl.bind_framebuffer(glow::READ_FRAMEBUFFER, None);
+        }
+    }
+
+    /// The images [`Framebuffer::read`] read back, top row first: RGB, the object id as the
+    /// segmentation value, and depth in metres along the axis, converted with the clip range
+    /// `near_m`..`far_m`.
+    pub(super) fn frame(&self, passes: Passes, near_m: f32, far_m: f32) -> CameraFrame {
+        let w = self.width as usize;
+        let mut frame = CameraFrame {
+            width: self.width as u32,
+            height: self.height as u32,
+            ..CameraFrame::default()
+        };
+        if passes.rgb {
+            frame.rgb = top_row_first(&self.rgba, w)
+                .flat_map(|px| [px[0], px[1], px[2]])
+                .collect();
+        }
+        if passes.segmentation {
+            frame.segmentation = top_row_first(&self.ids, w)
+                .map(i32::from_ne_bytes)
+                .collect();
+        }
+        if passes.depth {
+            frame.depth_m = top_row_first(&self.depth, w)
+                .map(|px| {
+                    // Reversed depth (1 at the near plane); MuJoCo's read-back gives 1 − this,
+                    // which the same conversion as its renderer's turns to metres.
+                    let d = 1.0 - f32::from_ne_bytes(px);
+                    near_m / (1.0 - d * (1.0 - near_m / far_m))
+                })
+                .collect();
         }
         frame
     }
@@ -184,4 +168,12 @@ impl Framebuffer {
     pub(super) unsafe fn delete(&self, gl: &glow::Context) {
         unsafe { gl.delete_framebuffer(self.fbo) };
     }
+}
+
+/// The four-byte pixels of an image GL read bottom row first, `width` to a row, top row first.
+fn top_row_first(data: &[u8], width: usize) -> impl Iterator<Item = [u8; 4]> + '_ {
+    data.chunks_exact(width * 4)
+        .rev()
+        .flat_map(|row| row.chunks_exact(4))
+        .map(|px| [px[0], px[1], px[2], px[3]])
 }

@@ -158,9 +158,8 @@ impl OwnTarget {
         objects: &ObjectTable,
         passes: Passes,
     ) -> Result<CameraFrame, RenderError> {
-        let gl_calls = egl_context::gl_calls();
-        self.headless.make_current()?;
         let scene = view.scene().ffi();
+        scene_draw::refresh_materials(&mut self.materials, scene);
         let aspect = self.config_aspect();
         let kinds = scene_draw::light_kinds(scene);
         // The static batch's program for geoms outside every spot light's cone.
@@ -171,6 +170,8 @@ impl OwnTarget {
             .into_iter()
             .map(|mode| (mode, kinds.clone()))
             .chain(spots_off.clone().map(|off| (Mode::Lit, off)));
+        let gl_calls = egl_context::gl_calls();
+        self.headless.make_current()?;
         for key in needed {
             if !self.programs.contains_key(&key) {
                 // SAFETY: the context is current on this thread.
@@ -190,7 +191,6 @@ impl OwnTarget {
                 detail: "the renderer's programs are missing".into(),
             });
         };
-        scene_draw::refresh_materials(&mut self.materials, scene);
         // SAFETY: the context is current on this thread and the GL lock is held; the scene
         // is one MuJoCo updated.
         let issued = unsafe {
@@ -219,7 +219,7 @@ impl OwnTarget {
         drop(gl_calls);
         // SAFETY: this thread's context made the fence and is current.
         let waited = unsafe { issued.wait(&self.gl) };
-        let _read_back = egl_context::gl_calls();
+        let read_back = egl_context::gl_calls();
         // SAFETY: the context is current on this thread and the GL lock is held.
         unsafe {
             issued.delete(&self.gl);
@@ -230,10 +230,10 @@ impl OwnTarget {
                     detail: format!("the renderer of its own: GL error {error:#x}"),
                 });
             }
-            Ok(self
-                .framebuffer
-                .read(&self.gl, passes, self.near_m, self.far_m))
+            self.framebuffer.read(&self.gl, passes);
         }
+        drop(read_back);
+        Ok(self.framebuffer.frame(passes, self.near_m, self.far_m))
     }
 
     fn config_aspect(&self) -> f32 {
