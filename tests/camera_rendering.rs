@@ -19,6 +19,17 @@ fn sim_before_pedestrian() -> Simulation {
     sim
 }
 
+/// The fast preset at a small size, MuJoCo's renderer, no levels of detail.
+fn fast_config(width: u32, height: u32) -> RenderConfig {
+    RenderConfig {
+        width,
+        height,
+        preset: RenderPreset::Fast,
+        lod: None,
+        renderer: Default::default(),
+    }
+}
+
 #[test]
 fn front_camera_sees_the_pedestrian_right_of_centre_at_its_depth() {
     let mut sim = sim_before_pedestrian();
@@ -183,13 +194,7 @@ fn bad_requests_are_errors() {
 fn renderers_on_many_threads_at_once_agree_and_do_not_crash() {
     const THREADS: usize = 4;
     const ROUNDS: usize = 6;
-    let config = RenderConfig {
-        width: 96,
-        height: 72,
-        preset: RenderPreset::Fast,
-        lod: None,
-        renderer: Default::default(),
-    };
+    let config = fast_config(96, 72);
     let alone = {
         let mut sim = sim_before_pedestrian();
         let front = sim.ego().cameras[1];
@@ -239,13 +244,7 @@ fn contexts_made_and_freed_beside_draws_do_not_crash() {
     const THREADS: usize = 6;
     const ROUNDS: usize = 40;
     const FRAMES: usize = 3;
-    let config = RenderConfig {
-        width: 160,
-        height: 120,
-        preset: RenderPreset::Fast,
-        lod: None,
-        renderer: Default::default(),
-    };
+    let config = fast_config(160, 120);
     std::thread::scope(|scope| {
         let workers: Vec<_> = (0..THREADS)
             .map(|t| {
