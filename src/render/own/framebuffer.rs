@@ -132,31 +132,39 @@ impl Framebuffer {
     /// segmentation value, and depth in metres along the axis, converted with the clip range
     /// `near_m`..`far_m`.
     pub(super) fn frame(&self, passes: Passes, near_m: f32, far_m: f32) -> CameraFrame {
-        let w = self.width as usize;
+        let (w, h) = (self.width as usize, self.height as usize);
         let mut frame = CameraFrame {
             width: self.width as u32,
             height: self.height as u32,
             ..CameraFrame::default()
         };
         if passes.rgb {
-            frame.rgb = top_row_first(&self.rgba, w)
-                .flat_map(|px| [px[0], px[1], px[2]])
-                .collect();
+            let mut rgb = Vec::with_capacity(w * h * 3);
+            for row in self.rgba.chunks_exact(w * 4).rev() {
+                for px in row.chunks_exact(4) {
+                    rgb.extend_from_slice(&px[..3]);
+                }
+            }
+            frame.rgb = rgb;
         }
         if passes.segmentation {
-            frame.segmentation = top_row_first(&self.ids, w)
-                .map(i32::from_ne_bytes)
-                .collect();
+            let mut ids = Vec::with_capacity(w * h);
+            for row in self.ids.chunks_exact(w * 4).rev() {
+                ids.extend(row.chunks_exact(4).map(|px| i32::from_ne_bytes(pixel(px))));
+            }
+            frame.segmentation = ids;
         }
         if passes.depth {
-            frame.depth_m = top_row_first(&self.depth, w)
-                .map(|px| {
+            let mut depth = Vec::with_capacity(w * h);
+            for row in self.depth.chunks_exact(w * 4).rev() {
+                depth.extend(row.chunks_exact(4).map(|px| {
                     // Reversed depth (1 at the near plane); MuJoCo's read-back gives 1 − this,
                     // which the same conversion as its renderer's turns to metres.
-                    let d = 1.0 - f32::from_ne_bytes(px);
+                    let d = 1.0 - f32::from_ne_bytes(pixel(px));
                     near_m / (1.0 - d * (1.0 - near_m / far_m))
-                })
-                .collect();
+                }));
+            }
+            frame.depth_m = depth;
         }
         frame
     }
@@ -170,10 +178,8 @@ impl Framebuffer {
     }
 }
 
-/// The four-byte pixels of an image GL read bottom row first, `width` to a row, top row first.
-fn top_row_first(data: &[u8], width: usize) -> impl Iterator<Item = [u8; 4]> + '_ {
-    data.chunks_exact(width * 4)
-        .rev()
-        .flat_map(|row| row.chunks_exact(4))
-        .map(|px| [px[0], px[1], px[2], px[3]])
+/// A four-byte pixel of a read-back (`chunks_exact(4)` gives exactly four).
+#[inline]
+fn pixel(px: &[u8]) -> [u8; 4] {
+    [px[0], px[1], px[2], px[3]]
 }
