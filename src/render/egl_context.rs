@@ -45,7 +45,7 @@ static GL_CALLS: Mutex<()> = Mutex::new(());
 /// Held around every GL call a context makes (made current, made and freed, its draws
 /// issued and flushed, its pixels read back, its textures and buffers uploaded): one thread
 /// in the whole process at a time. Only the wait for a context's flushed draws
-/// ([`super::gl_wait::Issued::wait`]) is made without it, so one context's rasterisation
+/// ([`super::gl_wait::Issued::finish`]) is made without it, so one context's rasterisation
 /// still overlaps another's binning. Mesa 22's llvmpipe walks the resource lists of every
 /// context's scenes, with no lock that those contexts take while they change them, in each
 /// `llvmpipe_flush_resource`: not only in read-backs and uploads but in draws too (a

@@ -8,6 +8,7 @@
 //! be current on this thread), before the GL context itself goes (field order).
 
 use std::mem::ManuallyDrop;
+use std::sync::MutexGuard;
 
 use mujoco_rs::prelude::*;
 
@@ -129,12 +130,13 @@ impl GlTarget {
     }
 
     /// Renders `view` into the offscreen buffer under the GL lock and waits for it without
-    /// the lock (`gl_wait`); the read-back after it only copies.
+    /// the lock (`gl_wait`); returns the lock, taken again, for the read-back, which then
+    /// only copies.
     fn render_finished(
         &self,
         view: &mut SceneView,
         viewport: &MjrRectangle,
-    ) -> Result<Issued, RenderError> {
+    ) -> Result<MutexGuard<'static, ()>, RenderError> {
         let issued = {
             let _gl = egl_context::gl_calls();
             self.gl.make_current()?;
@@ -142,15 +144,8 @@ impl GlTarget {
             // SAFETY: this thread's context is current and the GL lock is held.
             unsafe { Issued::fence(&self.functions)? }
         };
-        // SAFETY: this thread's context made the fence and is current.
-        let waited = unsafe { issued.wait(&self.functions) };
-        if let Err(e) = waited {
-            let _gl = egl_context::gl_calls();
-            // SAFETY: as above, with the GL lock held.
-            unsafe { issued.delete(&self.functions) };
-            return Err(e);
-        }
-        Ok(issued)
+        // SAFETY: this thread's context made the fence and is current; the lock is not held.
+        unsafe { issued.finish(&self.functions) }
     }
 
     /// Draws `view` (already updated for its camera) and reads back the images `passes` asks
@@ -174,10 +169,7 @@ impl GlTarget {
 
         if passes.rgb || passes.depth {
             view.set_segmentation(false);
-            let issued = self.render_finished(view, &viewport)?;
-            let read_back = egl_context::gl_calls();
-            // SAFETY: this thread's context made the fence; the GL lock is held.
-            unsafe { issued.delete(&self.functions) };
+            let read_back = self.render_finished(view, &viewport)?;
             self.context
                 .read_pixels(
                     passes.rgb.then_some(self.raw_rgb.as_mut_slice()),
@@ -204,17 +196,13 @@ impl GlTarget {
 
         if passes.segmentation {
             view.set_segmentation(true);
-            let issued = self.render_finished(view, &viewport);
-            let issued = match issued {
-                Ok(issued) => issued,
+            let read_back = match self.render_finished(view, &viewport) {
+                Ok(read_back) => read_back,
                 Err(e) => {
                     view.set_segmentation(false);
                     return Err(e);
                 }
             };
-            let read_back = egl_context::gl_calls();
-            // SAFETY: this thread's context made the fence; the GL lock is held.
-            unsafe { issued.delete(&self.functions) };
             let read = self
                 .context
                 .read_pixels(Some(self.raw_rgb.as_mut_slice()), None, &viewport)

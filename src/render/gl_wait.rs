@@ -4,9 +4,12 @@
 //! client wait without `GL_SYNC_FLUSH_COMMANDS_BIT` only waits on the sync object: it bins
 //! nothing and maps nothing, so it cannot meet another context's walk over the scenes.
 
+use std::sync::MutexGuard;
+
 use glow::HasContext;
 
 use super::RenderError;
+use super::egl_context;
 
 /// Draws fenced and flushed, not yet known to be done.
 #[derive(Debug)]
@@ -32,34 +35,43 @@ impl Issued {
         Ok(Self(fence))
     }
 
-    /// Waits until the fenced draws are done; made without the GL lock.
+    /// Waits until the fenced draws are done without the GL lock, then takes the lock, frees
+    /// the fence and hands the lock back for the read-back that follows.
     ///
     /// # Safety
-    /// `gl` is the context current on this thread, the one that made the fence.
+    /// `gl` is the context current on this thread, the one that made the fence, and this
+    /// thread does not hold `egl_context::gl_calls`.
     ///
     /// # Errors
-    /// [`RenderError::Context`] when the wait fails.
-    pub(super) unsafe fn wait(&self, gl: &glow::Context) -> Result<(), RenderError> {
-        loop {
-            // SAFETY: the caller's contract; the fence is alive until `delete`.
-            match unsafe { gl.client_wait_sync(self.0, 0, i32::MAX) } {
-                glow::ALREADY_SIGNALED | glow::CONDITION_SATISFIED => return Ok(()),
-                glow::TIMEOUT_EXPIRED => continue,
-                status => {
-                    return Err(RenderError::Context {
-                        detail: format!("waiting for the draws failed (status {status:#x})"),
-                    });
-                }
+    /// [`RenderError::Context`] when the wait fails (the fence is freed all the same).
+    pub(super) unsafe fn finish(
+        self,
+        gl: &glow::Context,
+    ) -> Result<MutexGuard<'static, ()>, RenderError> {
+        // SAFETY: the caller's contract; the fence is alive until deleted below.
+        let waited = unsafe { wait(gl, self.0) };
+        let gl_calls = egl_context::gl_calls();
+        // SAFETY: as above, now with the GL lock held; the fence is deleted once, here.
+        unsafe { gl.delete_sync(self.0) };
+        waited.map(|()| gl_calls)
+    }
+}
+
+/// Waits on `fence` with no flush: only the sync object is read.
+///
+/// # Safety
+/// `gl` is the context current on this thread, the one that made `fence`.
+unsafe fn wait(gl: &glow::Context, fence: glow::Fence) -> Result<(), RenderError> {
+    loop {
+        // SAFETY: the caller's contract.
+        match unsafe { gl.client_wait_sync(fence, 0, i32::MAX) } {
+            glow::ALREADY_SIGNALED | glow::CONDITION_SATISFIED => return Ok(()),
+            glow::TIMEOUT_EXPIRED => continue,
+            status => {
+                return Err(RenderError::Context {
+                    detail: format!("waiting for the draws failed (status {status:#x})"),
+                });
             }
         }
-    }
-
-    /// Frees the fence.
-    ///
-    /// # Safety
-    /// As for [`Issued::fence`].
-    pub(super) unsafe fn delete(self, gl: &glow::Context) {
-        // SAFETY: the caller's contract; the fence is deleted once, here.
-        unsafe { gl.delete_sync(self.0) };
     }
 }

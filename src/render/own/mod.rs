@@ -217,13 +217,10 @@ impl OwnTarget {
             Issued::fence(&self.gl)?
         };
         drop(gl_calls);
-        // SAFETY: this thread's context made the fence and is current.
-        let waited = unsafe { issued.wait(&self.gl) };
-        let read_back = egl_context::gl_calls();
+        // SAFETY: this thread's context made the fence and is current; the lock is not held.
+        let read_back = unsafe { issued.finish(&self.gl)? };
         // SAFETY: the context is current on this thread and the GL lock is held.
         unsafe {
-            issued.delete(&self.gl);
-            waited?;
             let error = self.gl.get_error();
             if error != glow::NO_ERROR {
                 return Err(RenderError::Context {
