@@ -359,3 +359,30 @@ fn bench_loop_renders_one_or_three_cameras_and_refuses_others() {
         String::from_utf8_lossy(&two.stderr)
     );
 }
+
+#[test]
+fn a_reader_that_stops_early_ends_the_listing_quietly() {
+    use std::io::BufRead as _;
+    // table1's episode list is about 96 KB, more than a pipe holds: the writer meets the
+    // closed pipe whatever the timing.
+    let mut child = rco()
+        .args(["suite", "episodes", "table1"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let stdout = child.stdout.take().expect("piped");
+    let mut first = String::new();
+    std::io::BufReader::new(stdout)
+        .read_line(&mut first)
+        .expect("one line");
+    assert!(first.contains("\"index\":0"), "{first}");
+    // The reader is dropped here, like `| head -1`.
+    let output = child.wait_with_output().expect("ends");
+    assert!(
+        output.status.success() && output.stderr.is_empty(),
+        "status {:?}, stderr: {}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+}

@@ -21,13 +21,33 @@ mod suite;
 mod towns;
 mod track;
 
+use std::process::ExitCode;
+
 use clap::Parser as _;
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
     // Before any thread starts: the allocator's settings are global.
     let freed = rco::memory::keep_freed_memory();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     log::debug!("freed memory: {freed:?}");
     rco::sim::mujoco_log::install();
-    args::Cli::parse().command.dispatch()
+    match args::Cli::parse().command.dispatch() {
+        Ok(()) => ExitCode::SUCCESS,
+        // The reader of standard output went away (`rco suite episodes S | head`): what it
+        // read was written whole, so this ends quietly, as Unix tools do.
+        Err(e) if stdout_closed(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("Error: {e:?}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Whether `e` comes from writing to a pipe whose reader has closed it.
+fn stdout_closed(e: &anyhow::Error) -> bool {
+    e.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
