@@ -1,15 +1,18 @@
 //! Protects drawing several cameras at once (`ParallelRenderer`, `RunConfig::render_threads`):
 //! on a town with traffic, its colour, depth and segmentation are those of the sequential
-//! renderer bit for bit, however many cameras run at once; a bad camera is that camera's
-//! error and the others still render; and a closed-loop episode ends in the same state
-//! whichever way its cameras are drawn.
+//! renderer bit for bit, however many cameras run at once, with MuJoCo's renderer (a context
+//! per camera) and with the renderer of its own (all cameras in one context, with and
+//! without levels of detail); a bad camera is that camera's error and the others still
+//! render; and a closed-loop episode ends in the same state whichever way its cameras are
+//! drawn.
 
 use std::sync::Arc;
 
 use rco::closed_loop::{self, RunConfig};
 use rco::control::PathFollower;
 use rco::render::{
-    CameraFrame, CameraRenderer, ParallelRenderer, Passes, RenderConfig, RenderError,
+    CameraFrame, CameraRenderer, LodBudget, ParallelRenderer, Passes, RenderConfig, RenderError,
+    Renderer,
 };
 use rco::route::Route;
 use rco::stage::town_world::TownWorld;
@@ -40,7 +43,25 @@ fn same(a: &CameraFrame, b: &CameraFrame) -> bool {
 
 #[test]
 fn cameras_drawn_at_once_give_the_sequential_images_bit_for_bit() {
-    let config = RenderConfig::default();
+    same_images_at_once(RenderConfig::default());
+}
+
+#[test]
+fn the_own_renderers_cameras_in_one_context_give_the_sequential_images_bit_for_bit() {
+    let own = RenderConfig {
+        renderer: Renderer::Own,
+        ..RenderConfig::default()
+    };
+    same_images_at_once(own);
+    same_images_at_once(RenderConfig {
+        lod: Some(LodBudget::new(0.5).expect("a budget")),
+        ..own
+    });
+}
+
+/// Three rounds of the three cameras, each drawn alone by [`CameraRenderer`] and at once by
+/// [`ParallelRenderer`]s of three and of two, the world driven on between rounds.
+fn same_images_at_once(config: RenderConfig) {
     let mut world = driven(4.0);
     let cams = world.sim.ego().cameras;
     let mut sequential = CameraRenderer::new(world.sim.model(), config).expect("EGL");
@@ -74,8 +95,9 @@ fn cameras_drawn_at_once_give_the_sequential_images_bit_for_bit() {
                 let frame = frame.expect("renders");
                 assert!(
                     same(&frame, reference),
-                    "round {round}, camera {ci}, {} lanes: the images differ",
-                    renderer.lanes()
+                    "round {round}, camera {ci}, {} at once, {:?}: the images differ",
+                    renderer.lanes(),
+                    config.renderer
                 );
             }
         }
@@ -93,47 +115,57 @@ fn cameras_drawn_at_once_give_the_sequential_images_bit_for_bit() {
 
 #[test]
 fn a_bad_camera_is_its_own_error_and_the_others_render() {
-    let config = RenderConfig {
-        width: 96,
-        height: 72,
-        ..RenderConfig::default()
-    };
     let mut world = driven(0.5);
     let cams = world.sim.ego().cameras;
-    let mut renderer = ParallelRenderer::new(world.sim.model(), config, 3).expect("EGL");
-    let frames = renderer.render(world.sim.data_mut(), &[cams[0], 9999, cams[2]], Passes::ALL);
-    assert!(matches!(
-        frames[1],
-        Err(RenderError::NoSuchCamera { id: 9999, .. })
-    ));
-    for i in [0, 2] {
-        let f = frames[i].as_ref().expect("renders");
-        assert_eq!(f.rgb.len(), 96 * 72 * 3);
+    for renderer in [Renderer::Mujoco, Renderer::Own] {
+        let config = RenderConfig {
+            width: 96,
+            height: 72,
+            renderer,
+            ..RenderConfig::default()
+        };
+        let mut renderer = ParallelRenderer::new(world.sim.model(), config, 3).expect("EGL");
+        let frames = renderer.render(world.sim.data_mut(), &[cams[0], 9999, cams[2]], Passes::ALL);
+        assert!(matches!(
+            frames[1],
+            Err(RenderError::NoSuchCamera { id: 9999, .. })
+        ));
+        for i in [0, 2] {
+            let f = frames[i].as_ref().expect("renders");
+            assert_eq!(f.rgb.len(), 96 * 72 * 3, "{:?}", config.renderer);
+        }
+        // The scene that refused is kept and renders the next time.
+        let again = renderer.render(world.sim.data_mut(), &cams, Passes::RGB);
+        assert!(again.iter().all(Result::is_ok), "{again:?}");
+        assert!(again.iter().flatten().all(|f| f.rgb.len() == 96 * 72 * 3));
     }
-    // The lane that refused keeps its scene and renders the next time.
-    let again = renderer.render(world.sim.data_mut(), &cams, Passes::RGB);
-    assert!(again.iter().all(Result::is_ok), "{again:?}");
 }
 
 #[test]
 fn an_episode_ends_in_the_same_state_whichever_way_its_cameras_are_drawn() {
-    let run = |render_threads: usize| {
-        let config = RunConfig {
-            route: "downtown_05".into(),
-            max_game_s: Some(12.0),
-            render_threads,
-            ..RunConfig::default()
+    for renderer in [Renderer::Mujoco, Renderer::Own] {
+        let run = |render_threads: usize| {
+            let config = RunConfig {
+                route: "downtown_05".into(),
+                max_game_s: Some(12.0),
+                render_threads,
+                render: RenderConfig {
+                    renderer,
+                    ..RenderConfig::default()
+                },
+                ..RunConfig::default()
+            };
+            closed_loop::run(&config, |_, _, _| {}).expect("runs")
         };
-        closed_loop::run(&config, |_, _, _| {}).expect("runs")
-    };
-    let at_once = run(0);
-    let one_by_one = run(1);
-    assert!(
-        at_once.perception_frames > 100,
-        "{} frames",
-        at_once.perception_frames
-    );
-    assert_eq!(at_once.digest, one_by_one.digest);
-    assert_eq!(at_once.perception_frames, one_by_one.perception_frames);
-    assert_eq!(at_once.last_decision, one_by_one.last_decision);
+        let at_once = run(0);
+        let one_by_one = run(1);
+        assert!(
+            at_once.perception_frames > 100,
+            "{} frames",
+            at_once.perception_frames
+        );
+        assert_eq!(at_once.digest, one_by_one.digest, "{renderer:?}");
+        assert_eq!(at_once.perception_frames, one_by_one.perception_frames);
+        assert_eq!(at_once.last_decision, one_by_one.last_decision);
+    }
 }

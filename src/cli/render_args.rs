@@ -43,10 +43,11 @@ impl RenderArgs {
 /// How the closed loop draws its cameras.
 #[derive(clap::Args, Debug, Clone, Copy)]
 pub struct RenderThreadsArgs {
-    /// Cameras drawn at once, each by a GL context on a thread of its own: 0 (the default)
-    /// draws every rendered camera at once, 1 one after another. Their GL calls still take
-    /// turns (one lock in the process); what overlaps is one camera's rasterising with the
-    /// next one's binning. The images are the same.
+    /// Cameras drawn at once: 0 (the default) draws every rendered camera at once, 1 one
+    /// after another. MuJoCo's renderer draws each by a GL context on a thread of its own;
+    /// the renderer of its own draws them all in one context without waiting between them.
+    /// Their GL calls still take turns (one lock in the process); what overlaps is one
+    /// camera's rasterising with the next one's binning. The images are the same.
     #[arg(long, default_value_t = 0)]
     pub render_threads: usize,
 }

@@ -78,4 +78,27 @@ impl DrawTarget {
             Self::Own(t) => t.draw(view, objects, passes),
         }
     }
+
+    /// Whether [`draw_all`](Self::draw_all) overlaps its views' draws in this one context
+    /// (the renderer of its own); MuJoCo's renderer draws them one after another.
+    pub(crate) fn overlaps_views(renderer: Renderer) -> bool {
+        renderer == Renderer::Own
+    }
+
+    /// Draws each of `views` (each updated for its camera) and reads back what `passes` asks
+    /// for; one result per view, in order, the images [`draw`](Self::draw)'s.
+    pub(crate) fn draw_all(
+        &mut self,
+        views: &mut [SceneView],
+        objects: &ObjectTable,
+        passes: Passes,
+    ) -> Vec<Result<CameraFrame, RenderError>> {
+        match self {
+            Self::Mujoco(t) => views
+                .iter_mut()
+                .map(|view| t.draw(view, objects, passes))
+                .collect(),
+            Self::Own(t) => t.draw_all(views, objects, passes),
+        }
+    }
 }

@@ -1,4 +1,5 @@
-//! Several cameras drawn at once: one GL context per camera, each on a thread of its own.
+//! Several cameras drawn at once: with MuJoCo's renderer one GL context per camera, each on a
+//! thread of its own; with the renderer of its own, one context for them all (below).
 //!
 //! On a software rasteriser (Mesa's llvmpipe) a draw is two halves: the calling thread walks
 //! the scene and transforms its vertices (binning), then llvmpipe's threads fill the pixels
@@ -9,6 +10,13 @@
 //! lock, `egl_context::gl_calls`: llvmpipe is not safe with contexts binning at once), but each
 //! waits for its pixels without the lock, so one camera's pixels are filled while the next
 //! one bins.
+//!
+//! The renderer of its own needs no thread per camera for that overlap: one context draws
+//! every camera into a framebuffer of its own, one after another without waiting, and then
+//! reads them back (llvmpipe fills one camera's pixels while the next bins). So it gets one
+//! lane that holds all the cameras' scenes, and its shaders are compiled, and its static
+//! batch built and held, once instead of once per camera: that was about 0.4 s of every
+//! episode's start per extra context here.
 //!
 //! The images are the ones [`CameraRenderer`](super::CameraRenderer) makes, bit for bit: each
 //! camera's scene and context are the same as the sequential renderer's, and a draw reads
@@ -30,21 +38,27 @@ use super::preset::RenderConfig;
 use super::scene_view::SceneView;
 use super::triangles::{ClassTriangles, TriangleTable};
 
-/// A draw handed to a camera's thread, and what comes back.
+/// Draws handed to a lane's thread (one per scene, each updated for its camera), and what
+/// comes back.
 struct Job {
-    view: SceneView,
+    /// The lane's slot each scene belongs in.
+    slots: Vec<usize>,
+    views: Vec<SceneView>,
     passes: Passes,
 }
 
 struct Done {
-    view: SceneView,
-    frame: Result<CameraFrame, RenderError>,
+    slots: Vec<usize>,
+    views: Vec<SceneView>,
+    frames: Vec<Result<CameraFrame, RenderError>>,
 }
 
-/// One camera's thread and the scene it draws while the caller does not hold it.
+/// One thread with its GL context, and the scenes it draws while the caller does not hold
+/// them: one for MuJoCo's renderer, every camera's for the renderer of its own.
 struct Lane {
-    /// `None` while the thread holds it, or after the thread stopped with it.
-    view: Option<SceneView>,
+    /// The scenes by slot (the n-th camera of a batch the lane draws uses slot n); `None`
+    /// while the thread holds it, or after the thread stopped with it.
+    views: Vec<Option<SceneView>>,
     jobs: Option<Sender<Job>>,
     done: Receiver<Done>,
     thread: Option<JoinHandle<()>>,
@@ -53,6 +67,8 @@ struct Lane {
 /// Renders up to `lanes` cameras at once; see the module doc.
 pub struct ParallelRenderer {
     lanes: Vec<Lane>,
+    /// Cameras drawn at once: the scenes of all the lanes.
+    at_once: usize,
     config: RenderConfig,
     objects: Arc<ObjectTable>,
     device: String,
@@ -98,18 +114,28 @@ impl ParallelRenderer {
         let render_model = Arc::new(gl_target::render_model(model, config));
         let fog = gl_target::wants_fog(model);
         let objects = Arc::new(ObjectTable::new(model));
+        let at_once = lanes.max(1);
+        // The renderer of its own overlaps its cameras in one context (module doc).
+        let (threads, per_thread) = if DrawTarget::overlaps_views(config.renderer) {
+            (1, at_once)
+        } else {
+            (at_once, 1)
+        };
         let mut out = Self {
             lanes: Vec::new(),
+            at_once,
             config,
             objects: Arc::clone(&objects),
             device: String::new(),
             triangles: TriangleTable::new(&render_model, &objects),
             last_triangles: ClassTriangles::default(),
         };
-        for index in 0..lanes.max(1) {
-            let view = SceneView::new(&render_model, config, fog);
+        for index in 0..threads {
+            let views = (0..per_thread)
+                .map(|_| SceneView::new(&render_model, config, fog))
+                .collect();
             let (lane, device) =
-                start_lane(index, Arc::clone(&render_model), config, &objects, view)?;
+                start_lane(index, Arc::clone(&render_model), config, &objects, views)?;
             out.lanes.push(lane);
             out.device = device;
         }
@@ -137,9 +163,9 @@ impl ParallelRenderer {
         self.last_triangles
     }
 
-    /// How many cameras are drawn at once.
+    /// How many cameras are drawn at once (with the renderer of its own, by one thread).
     pub fn lanes(&self) -> usize {
-        self.lanes.len()
+        self.at_once
     }
 
     /// Renders each of `cameras` in the model's current state, up to [`lanes`](Self::lanes)
@@ -156,55 +182,122 @@ impl ParallelRenderer {
     ) -> Vec<Result<CameraFrame, RenderError>> {
         let mut out = Vec::with_capacity(cameras.len());
         self.last_triangles = ClassTriangles::default();
-        for batch in cameras.chunks(self.lanes.len()) {
+        for batch in cameras.chunks(self.at_once) {
             // Scenes are updated here, one after another; their draws run at once.
-            let sent: Vec<Result<(), RenderError>> = self
-                .lanes
-                .iter_mut()
-                .zip(batch)
-                .map(|(lane, &camera)| {
-                    let drawn = lane.send(data, camera, passes, &self.triangles)?;
-                    self.last_triangles.add(&drawn);
-                    Ok(())
-                })
-                .collect();
+            let mut rest = batch;
+            let mut sent = Vec::with_capacity(self.lanes.len());
+            for lane in &mut self.lanes {
+                let (mine, later) = rest.split_at(lane.views.len().min(rest.len()));
+                rest = later;
+                sent.push(lane.send(data, mine, passes, &self.triangles));
+            }
             for (lane, sent) in self.lanes.iter_mut().zip(sent) {
-                out.push(sent.and_then(|()| lane.receive()));
+                self.last_triangles.add(&sent.triangles);
+                let mut frames = match lane.receive(sent.drawn_views) {
+                    Ok(frames) => frames.into_iter(),
+                    Err(e) => {
+                        // The lane stopped: every camera handed to it has its error.
+                        let detail = e.to_string();
+                        out.extend(
+                            (sent.results.into_iter())
+                                .map(|r| r.and_then(|()| Err(context_error(&detail)))),
+                        );
+                        continue;
+                    }
+                };
+                for result in sent.results {
+                    out.push(result.and_then(|()| {
+                        frames
+                            .next()
+                            .unwrap_or_else(|| Err(context_error("a camera's frame is missing")))
+                    }));
+                }
             }
         }
         out
     }
 }
 
+/// What [`Lane::send`] handed over: per camera, `Ok` if its scene went to the thread (its
+/// frame comes back in order) or the error that kept it back.
+struct Sent {
+    results: Vec<Result<(), RenderError>>,
+    drawn_views: usize,
+    triangles: ClassTriangles,
+}
+
 impl Lane {
-    /// Updates this lane's scene for `camera` and hands it to the lane's thread; returns the
-    /// triangles the scene holds.
+    /// Updates one of this lane's scenes for each of `cameras` and hands those that updated
+    /// to the lane's thread.
     fn send<M: ModelType>(
         &mut self,
         data: &mut MjData<M>,
-        camera: usize,
+        cameras: &[usize],
         passes: Passes,
         triangles: &TriangleTable,
-    ) -> Result<ClassTriangles, RenderError> {
-        let mut view = self.view.take().ok_or_else(stopped)?;
-        if let Err(e) = view.update(data, camera) {
-            self.view = Some(view);
-            return Err(e);
+    ) -> Sent {
+        let mut sent = Sent {
+            results: Vec::with_capacity(cameras.len()),
+            drawn_views: 0,
+            triangles: ClassTriangles::default(),
+        };
+        let (mut slots, mut views) = (Vec::new(), Vec::new());
+        for (slot, &camera) in cameras.iter().enumerate() {
+            let Some(mut view) = self.views[slot].take() else {
+                sent.results.push(Err(stopped()));
+                continue;
+            };
+            match view.update(data, camera) {
+                Ok(()) => {
+                    sent.triangles.add(&triangles.count(view.geoms()));
+                    slots.push(slot);
+                    views.push(view);
+                    sent.results.push(Ok(()));
+                }
+                Err(e) => {
+                    self.views[slot] = Some(view);
+                    sent.results.push(Err(e));
+                }
+            }
         }
-        let drawn = triangles.count(view.geoms());
-        let jobs = self.jobs.as_ref().ok_or_else(stopped)?;
-        jobs.send(Job { view, passes }).map_err(|_| stopped())?;
-        Ok(drawn)
+        if views.is_empty() {
+            return sent;
+        }
+        let count = views.len();
+        let job = Job {
+            slots,
+            views,
+            passes,
+        };
+        match self.jobs.as_ref() {
+            Some(jobs) if jobs.send(job).is_ok() => sent.drawn_views = count,
+            _ => {
+                // The thread is gone (the scenes with it): those cameras fail.
+                for r in sent.results.iter_mut().filter(|r| r.is_ok()) {
+                    *r = Err(stopped());
+                }
+            }
+        }
+        sent
     }
 
-    /// Waits for the lane's thread to finish its draw, and takes the scene back.
-    fn receive(&mut self) -> Result<CameraFrame, RenderError> {
+    /// Waits for the lane's thread to finish the `expected` draws handed to it, and takes
+    /// their scenes back.
+    fn receive(
+        &mut self,
+        expected: usize,
+    ) -> Result<Vec<Result<CameraFrame, RenderError>>, RenderError> {
+        if expected == 0 {
+            return Ok(Vec::new());
+        }
         let done = self
             .done
             .recv()
             .map_err(|_| context_error("the camera's render thread stopped mid-draw"))?;
-        self.view = Some(done.view);
-        done.frame
+        for (slot, view) in done.slots.into_iter().zip(done.views) {
+            self.views[slot] = Some(view);
+        }
+        Ok(done.frames)
     }
 }
 
@@ -215,7 +308,7 @@ fn start_lane(
     render_model: Arc<MjModel>,
     config: RenderConfig,
     objects: &Arc<ObjectTable>,
-    view: SceneView,
+    views: Vec<SceneView>,
 ) -> Result<(Lane, String), RenderError> {
     let (jobs, job_rx) = mpsc::channel::<Job>();
     let (done_tx, done) = mpsc::channel::<Done>();
@@ -236,11 +329,12 @@ fn start_lane(
                 return;
             }
             while let Ok(mut job) = job_rx.recv() {
-                let frame = target.draw(&mut job.view, &objects, job.passes);
+                let frames = target.draw_all(&mut job.views, &objects, job.passes);
                 if done_tx
                     .send(Done {
-                        view: job.view,
-                        frame,
+                        slots: job.slots,
+                        views: job.views,
+                        frames,
                     })
                     .is_err()
                 {
@@ -254,7 +348,7 @@ fn start_lane(
         .map_err(|_| context_error("a camera's render thread stopped while starting"))??;
     Ok((
         Lane {
-            view: Some(view),
+            views: views.into_iter().map(Some).collect(),
             jobs: Some(jobs),
             done,
             thread: Some(thread),

@@ -1,5 +1,5 @@
 //! The offscreen framebuffer of the renderer of its own: colour (RGBA8), object id (R32I)
-//! and a 32-bit float depth buffer, written by one pass and read back into a
+//! and a 24-bit depth buffer with stencil, written by one pass and read back into a
 //! [`CameraFrame`] (rows flipped to top first; depth in metres along the optical axis).
 
 use glow::HasContext;

@@ -37,7 +37,9 @@ pub(crate) struct OwnTarget {
     gl: glow::Context,
     /// Programs by the kinds of the scene's lights, built when first needed.
     programs: BTreeMap<(Mode, Vec<LightKind>), Program>,
-    framebuffer: Framebuffer,
+    /// One framebuffer per camera of a [`draw_all`](Self::draw_all) (at least one; the first
+    /// also serves [`draw`](Self::draw)).
+    framebuffers: Vec<Framebuffer>,
     shapes: ShapeStore,
     batch: StaticBatch,
     materials: MaterialTable,
@@ -58,7 +60,9 @@ impl Drop for OwnTarget {
         }
         // SAFETY: the context is current; each object is freed once.
         unsafe {
-            self.framebuffer.delete(&self.gl);
+            for framebuffer in &self.framebuffers {
+                framebuffer.delete(&self.gl);
+            }
             self.shapes.buffer.delete(&self.gl);
             self.batch.buffer.delete(&self.gl);
             self.materials.delete(&self.gl);
@@ -127,7 +131,7 @@ impl OwnTarget {
             far_m: map.zfar * extent,
             gl,
             programs: BTreeMap::new(),
-            framebuffer,
+            framebuffers: vec![framebuffer],
             shapes,
             batch,
             materials,
@@ -158,6 +162,41 @@ impl OwnTarget {
         objects: &ObjectTable,
         passes: Passes,
     ) -> Result<CameraFrame, RenderError> {
+        let issued = self.issue(0, view, objects)?;
+        self.collect(0, issued, passes)
+    }
+
+    /// Draws each of `views` into a framebuffer of its own, one after another without
+    /// waiting for their pixels, then reads each back: llvmpipe fills one camera's pixels
+    /// while the next one bins, in one context, so the shaders are compiled and the static
+    /// batch is held once for all the cameras. One result per view, in order; the images
+    /// are [`draw`](Self::draw)'s.
+    pub(crate) fn draw_all(
+        &mut self,
+        views: &[SceneView],
+        objects: &ObjectTable,
+        passes: Passes,
+    ) -> Vec<Result<CameraFrame, RenderError>> {
+        let issued: Vec<_> = views
+            .iter()
+            .enumerate()
+            .map(|(slot, view)| self.issue(slot, view, objects))
+            .collect();
+        issued
+            .into_iter()
+            .enumerate()
+            .map(|(slot, issued)| issued.and_then(|i| self.collect(slot, i, passes)))
+            .collect()
+    }
+
+    /// Draws `view` into framebuffer `slot` (made when first needed) and fences the draws;
+    /// the GL lock is let go before this returns.
+    fn issue(
+        &mut self,
+        slot: usize,
+        view: &SceneView,
+        objects: &ObjectTable,
+    ) -> Result<Issued, RenderError> {
         let scene = view.scene().ffi();
         scene_draw::refresh_materials(&mut self.materials, scene);
         let aspect = self.config_aspect();
@@ -179,6 +218,12 @@ impl OwnTarget {
                 self.programs.insert(key, program);
             }
         }
+        while self.framebuffers.len() <= slot {
+            let (w, h) = self.framebuffers[0].size();
+            // SAFETY: the context is current on this thread and the GL lock is held.
+            let more = unsafe { Framebuffer::new(&self.gl, w as u32, h as u32)? };
+            self.framebuffers.push(more);
+        }
         let lit_outside_spots = spots_off.and_then(|off| self.programs.get(&(Mode::Lit, off)));
         let program = |mode: Mode| self.programs.get(&(mode, kinds.clone()));
         let (Some(lit), Some(textured), Some(sky), Some(unlit)) = (
@@ -197,7 +242,7 @@ impl OwnTarget {
             if self.materials.needs_upload() {
                 self.materials.upload(&self.gl);
             }
-            self.framebuffer.clear(&self.gl);
+            self.framebuffers[slot].clear(&self.gl);
             scene_draw::draw(
                 &scene_draw::Gpu {
                     gl: &self.gl,
@@ -214,27 +259,39 @@ impl OwnTarget {
                 scene,
                 aspect,
             );
-            Issued::fence(&self.gl)?
+            (Issued::fence(&self.gl)?, self.gl.get_error())
         };
         drop(gl_calls);
+        let (issued, error) = issued;
+        if error != glow::NO_ERROR {
+            // The fence is freed with the wait, and the lock it hands back let go at once.
+            // SAFETY: this thread's context made the fence and is current; no lock is held.
+            drop(unsafe { issued.finish(&self.gl) });
+            return Err(RenderError::Context {
+                detail: format!("the renderer of its own: GL error {error:#x}"),
+            });
+        }
+        Ok(issued)
+    }
+
+    /// Waits for framebuffer `slot`'s fenced draws and reads back what `passes` asks for.
+    fn collect(
+        &mut self,
+        slot: usize,
+        issued: Issued,
+        passes: Passes,
+    ) -> Result<CameraFrame, RenderError> {
         // SAFETY: this thread's context made the fence and is current; the lock is not held.
         let read_back = unsafe { issued.finish(&self.gl)? };
+        let framebuffer = &mut self.framebuffers[slot];
         // SAFETY: the context is current on this thread and the GL lock is held.
-        unsafe {
-            let error = self.gl.get_error();
-            if error != glow::NO_ERROR {
-                return Err(RenderError::Context {
-                    detail: format!("the renderer of its own: GL error {error:#x}"),
-                });
-            }
-            self.framebuffer.read(&self.gl, passes);
-        }
+        unsafe { framebuffer.read(&self.gl, passes) };
         drop(read_back);
-        Ok(self.framebuffer.frame(passes, self.near_m, self.far_m))
+        Ok(framebuffer.frame(passes, self.near_m, self.far_m))
     }
 
     fn config_aspect(&self) -> f32 {
-        let (w, h) = self.framebuffer.size();
+        let (w, h) = self.framebuffers[0].size();
         w as f32 / h as f32
     }
 }
