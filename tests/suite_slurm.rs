@@ -319,6 +319,10 @@ fn several_workers_draw_cameras_in_turn_and_leave_llvmpipe_alone() {
         two["render_threads"], 1,
         "cameras one after another beside other workers"
     );
+    assert_eq!(
+        two["render_threads_own"], 0,
+        "the renderer of its own draws at once in its one context"
+    );
     assert!(said.contains("2 worker(s), into"), "{said}");
     let (theirs, said) = run("2", Some("4"));
     assert_eq!(theirs["lp_num_threads"], "4", "the user's value stays");

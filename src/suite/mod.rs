@@ -54,8 +54,8 @@ pub use merge::{MergeSummary, merge};
 pub use plots::{CHARTS, write_charts};
 pub use report::{Report, RouteRow, Row, Stat, report};
 pub use runner::{
-    ClosedLoopRunner, EpisodeRunner, Outcome, RecordPolicy, RunOptions, RunSummary,
-    closed_loop_outcome, run_suite,
+    ClosedLoopRunner, EpisodeRunner, Outcome, RENDER_THREADS_OWN, RecordPolicy, RunOptions,
+    RunSummary, closed_loop_outcome, run_suite,
 };
 pub use shard::{Shard, expected_cost, partition};
 pub use slurm::{SlurmOptions, slurm_script};

@@ -21,6 +21,7 @@ use super::store::{EpisodeRecord, RecordOutcome, ResultsDir};
 use super::{RCO_VERSION, SuiteError};
 use crate::closed_loop::RunResult;
 use crate::metrics::monitor::EndReason;
+use crate::render::Renderer;
 
 /// What running an episode gave.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,6 +68,13 @@ impl RecordPolicy {
     }
 }
 
+/// `RunConfig::render_threads` for an episode with the renderer of its own: its cameras drawn
+/// at once. It draws them all in one GL context on one thread (`render::parallel`), so this
+/// takes no core from the other workers: the six-episode suite of `docs/closed-loop.md` with
+/// `--jobs 2` and `renderer = "own"`, `lod_px = 0.5` took 69.5–72.5 s one camera after another
+/// against 59.0–61.0 s at once (alternated, AMD EPYC, 2 cores).
+pub const RENDER_THREADS_OWN: usize = 0;
+
 /// The closed loop (`rco::closed_loop::run`), with the command line's interrupt flag.
 #[derive(Debug, Clone, Default)]
 pub struct ClosedLoopRunner {
@@ -77,7 +85,9 @@ pub struct ClosedLoopRunner {
     /// The results folder the recordings go into (`recordings/<hash>.rrd`); none: no
     /// recordings whatever the policy.
     pub results: Option<std::path::PathBuf>,
-    /// Each episode's `RunConfig::render_threads` (0: its cameras drawn at once).
+    /// Each episode's `RunConfig::render_threads` with MuJoCo's renderer (0: its cameras
+    /// drawn at once). An episode with the renderer of its own always draws its cameras at
+    /// once ([`RENDER_THREADS_OWN`]).
     pub render_threads: usize,
 }
 
@@ -88,7 +98,10 @@ impl EpisodeRunner for ClosedLoopRunner {
             Err(e) => return Outcome::Failed(e.to_string()),
         };
         config.interrupt = self.interrupt.clone();
-        config.render_threads = self.render_threads;
+        config.render_threads = match config.render.renderer {
+            Renderer::Mujoco => self.render_threads,
+            Renderer::Own => RENDER_THREADS_OWN,
+        };
         let recording = match (&self.results, self.record) {
             (Some(root), RecordPolicy::Failures | RecordPolicy::All) => {
                 let path = root.join(super::store::recording_path(&episode.hash));

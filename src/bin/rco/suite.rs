@@ -301,9 +301,11 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
             Record::All => suite::RecordPolicy::All,
         },
         results: Some(args.out.clone()),
-        // With several workers the cores are taken: an episode's cameras drawn at once
-        // only compete with the other workers (two `rco bench-loop` processes at once on
-        // two cores: 4.35× real time summed against 5.38× drawn one after another).
+        // With several workers the cores are taken: an episode's cameras drawn at once (a
+        // context and a thread each with MuJoCo's renderer) only compete with the other
+        // workers (two `rco bench-loop` processes at once on two cores: 4.35× real time
+        // summed against 5.38× drawn one after another). The renderer of its own draws at
+        // once in one context whatever this says (`suite::RENDER_THREADS_OWN`).
         render_threads: if args.jobs > 1 { 1 } else { 0 },
     };
     eprintln!(
@@ -342,6 +344,7 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
     let mut printed = serde_json::to_value(&summary)?;
     printed["lp_num_threads"] = serde_json::json!(lp_num_threads);
     printed["render_threads"] = serde_json::json!(runner.render_threads);
+    printed["render_threads_own"] = serde_json::json!(suite::RENDER_THREADS_OWN);
     println!("{}", serde_json::to_string_pretty(&printed)?);
     if let Some(code) = interrupts.exit_code() {
         eprintln!("rco suite run: interrupted; rerun the same command to go on");
