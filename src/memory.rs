@@ -63,19 +63,21 @@ static SETTING: std::sync::OnceLock<FreedMemory> = std::sync::OnceLock::new();
 
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn set_trim_threshold(bytes: i32) -> FreedMemory {
-    // SAFETY: `mallopt` only changes the allocator's parameters; it is safe to call at any
-    // time, and returns 1 on success.
-    if unsafe { libc::mallopt(libc::M_TRIM_THRESHOLD, bytes) } == 1 {
-        FreedMemory::Kept
-    } else {
-        FreedMemory::Unsupported
-    }
+    set_malloc_parameter(libc::M_TRIM_THRESHOLD, bytes)
 }
 
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn set_mmap_threshold(bytes: i32) -> FreedMemory {
-    // SAFETY: as for the trim threshold; glibc refuses (returns 0) a value over its limit.
-    if unsafe { libc::mallopt(libc::M_MMAP_THRESHOLD, bytes) } == 1 {
+    set_malloc_parameter(libc::M_MMAP_THRESHOLD, bytes)
+}
+
+/// Sets one of glibc's `mallopt` parameters.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn set_malloc_parameter(parameter: libc::c_int, bytes: i32) -> FreedMemory {
+    // SAFETY: `mallopt` only changes the allocator's parameters; it is safe to call at any
+    // time, and returns 1 on success (0 for a value it refuses, such as an mmap threshold
+    // over its limit).
+    if unsafe { libc::mallopt(parameter, bytes) } == 1 {
         FreedMemory::Kept
     } else {
         FreedMemory::Unsupported
@@ -98,19 +100,16 @@ mod tests {
 
     #[test]
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    fn glibc_takes_the_threshold() {
-        assert_eq!(set_trim_threshold(TRIM_THRESHOLD_BYTES), FreedMemory::Kept);
-        // Back to glibc's default, and up again.
-        assert_eq!(set_trim_threshold(128 * 1024), FreedMemory::Kept);
-        assert_eq!(set_trim_threshold(TRIM_THRESHOLD_BYTES), FreedMemory::Kept);
-    }
-
-    #[test]
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    fn glibc_takes_the_mmap_threshold() {
-        assert_eq!(set_mmap_threshold(MMAP_THRESHOLD_BYTES), FreedMemory::Kept);
-        // Back to glibc's default, and up again.
-        assert_eq!(set_mmap_threshold(128 * 1024), FreedMemory::Kept);
-        assert_eq!(set_mmap_threshold(MMAP_THRESHOLD_BYTES), FreedMemory::Kept);
+    fn glibc_takes_both_thresholds() {
+        let setters: [(fn(i32) -> FreedMemory, i32); 2] = [
+            (set_trim_threshold, TRIM_THRESHOLD_BYTES),
+            (set_mmap_threshold, MMAP_THRESHOLD_BYTES),
+        ];
+        for (set, ours) in setters {
+            assert_eq!(set(ours), FreedMemory::Kept);
+            // Back to glibc's default, and up again.
+            assert_eq!(set(128 * 1024), FreedMemory::Kept);
+            assert_eq!(set(ours), FreedMemory::Kept);
+        }
     }
 }
