@@ -101,7 +101,8 @@ mod tests {
     #[test]
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     fn glibc_takes_both_thresholds() {
-        let setters: [(fn(i32) -> FreedMemory, i32); 2] = [
+        type Setter = fn(i32) -> FreedMemory;
+        let setters: [(Setter, i32); 2] = [
             (set_trim_threshold, TRIM_THRESHOLD_BYTES),
             (set_mmap_threshold, MMAP_THRESHOLD_BYTES),
         ];
