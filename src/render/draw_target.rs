@@ -79,14 +79,10 @@ impl DrawTarget {
         }
     }
 
-    /// Whether [`draw_all`](Self::draw_all) overlaps its views' draws in this one context
-    /// (the renderer of its own); MuJoCo's renderer draws them one after another.
-    pub(crate) fn overlaps_views(renderer: Renderer) -> bool {
-        renderer == Renderer::Own
-    }
-
     /// Draws each of `views` (each updated for its camera) and reads back what `passes` asks
-    /// for; one result per view, in order, the images [`draw`](Self::draw)'s.
+    /// for; one result per view, in order, the images [`draw`](Self::draw)'s. The renderer
+    /// of its own overlaps their draws in this one context
+    /// ([`Renderer::draws_cameras_in_one_context`]); MuJoCo's draws them one after another.
     pub(crate) fn draw_all(
         &mut self,
         views: &mut [SceneView],

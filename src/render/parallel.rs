@@ -116,7 +116,7 @@ impl ParallelRenderer {
         let objects = Arc::new(ObjectTable::new(model));
         let at_once = lanes.max(1);
         // The renderer of its own overlaps its cameras in one context (module doc).
-        let (threads, per_thread) = if DrawTarget::overlaps_views(config.renderer) {
+        let (threads, per_thread) = if config.renderer.draws_cameras_in_one_context() {
             (1, at_once)
         } else {
             (at_once, 1)
@@ -193,7 +193,7 @@ impl ParallelRenderer {
             }
             for (lane, sent) in self.lanes.iter_mut().zip(sent) {
                 self.last_triangles.add(&sent.triangles);
-                let mut frames = match lane.receive(sent.drawn_views) {
+                let mut frames = match lane.receive(sent.handed_over()) {
                     Ok(frames) => frames.into_iter(),
                     Err(e) => {
                         // The lane stopped: every camera handed to it has its error.
@@ -222,8 +222,14 @@ impl ParallelRenderer {
 /// frame comes back in order) or the error that kept it back.
 struct Sent {
     results: Vec<Result<(), RenderError>>,
-    drawn_views: usize,
     triangles: ClassTriangles,
+}
+
+impl Sent {
+    /// How many scenes the thread holds, so how many frames come back.
+    fn handed_over(&self) -> usize {
+        self.results.iter().filter(|r| r.is_ok()).count()
+    }
 }
 
 impl Lane {
@@ -238,7 +244,6 @@ impl Lane {
     ) -> Sent {
         let mut sent = Sent {
             results: Vec::with_capacity(cameras.len()),
-            drawn_views: 0,
             triangles: ClassTriangles::default(),
         };
         let (mut slots, mut views) = (Vec::new(), Vec::new());
@@ -263,14 +268,13 @@ impl Lane {
         if views.is_empty() {
             return sent;
         }
-        let count = views.len();
         let job = Job {
             slots,
             views,
             passes,
         };
         match self.jobs.as_ref() {
-            Some(jobs) if jobs.send(job).is_ok() => sent.drawn_views = count,
+            Some(jobs) if jobs.send(job).is_ok() => {}
             _ => {
                 // The thread is gone (the scenes with it): those cameras fail.
                 for r in sent.results.iter_mut().filter(|r| r.is_ok()) {
@@ -281,8 +285,8 @@ impl Lane {
         sent
     }
 
-    /// Waits for the lane's thread to finish the `expected` draws handed to it, and takes
-    /// their scenes back.
+    /// Waits for the lane's thread to finish the `expected` draws handed to it (none: nothing
+    /// to wait for), and takes their scenes back.
     fn receive(
         &mut self,
         expected: usize,

@@ -108,6 +108,13 @@ impl Renderer {
         matches!(self, Self::Mujoco)
     }
 
+    /// Whether the cameras drawn at once share one GL context and thread, their draws
+    /// overlapping in it (the renderer of its own), rather than a context and a thread each
+    /// (MuJoCo's renderer, whose offscreen buffer is one per context). See `render::parallel`.
+    pub fn draws_cameras_in_one_context(self) -> bool {
+        matches!(self, Self::Own)
+    }
+
     /// The renderer's name.
     pub fn label(self) -> &'static str {
         match self {

@@ -21,7 +21,6 @@ use super::store::{EpisodeRecord, RecordOutcome, ResultsDir};
 use super::{RCO_VERSION, SuiteError};
 use crate::closed_loop::RunResult;
 use crate::metrics::monitor::EndReason;
-use crate::render::Renderer;
 
 /// What running an episode gave.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,9 +97,10 @@ impl EpisodeRunner for ClosedLoopRunner {
             Err(e) => return Outcome::Failed(e.to_string()),
         };
         config.interrupt = self.interrupt.clone();
-        config.render_threads = match config.render.renderer {
-            Renderer::Mujoco => self.render_threads,
-            Renderer::Own => RENDER_THREADS_OWN,
+        config.render_threads = if config.render.renderer.draws_cameras_in_one_context() {
+            RENDER_THREADS_OWN
+        } else {
+            self.render_threads
         };
         let recording = match (&self.results, self.record) {
             (Some(root), RecordPolicy::Failures | RecordPolicy::All) => {

@@ -238,7 +238,7 @@ impl OwnTarget {
         };
         // SAFETY: the context is current on this thread and the GL lock is held; the scene
         // is one MuJoCo updated.
-        let issued = unsafe {
+        let (issued, error) = unsafe {
             if self.materials.needs_upload() {
                 self.materials.upload(&self.gl);
             }
@@ -262,7 +262,6 @@ impl OwnTarget {
             (Issued::fence(&self.gl)?, self.gl.get_error())
         };
         drop(gl_calls);
-        let (issued, error) = issued;
         if error != glow::NO_ERROR {
             // The fence is freed with the wait, and the lock it hands back let go at once.
             // SAFETY: this thread's context made the fence and is current; no lock is held.
