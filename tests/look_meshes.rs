@@ -212,8 +212,9 @@ fn far_meshes_drawn_coarse_move_outlines_within_their_budget() {
                         .expect("renders");
                     coarsened[k] += renderer.last_coarsened();
                     coarse_triangles[k] += renderer.last_triangles().total();
-                    // Inside an outline the surface moves by up to the twin's deviation (8.3 cm
-                    // for a crown), so depth is compared at 10 cm.
+                    // Inside an outline the surface moves by up to the twins' deviations (8.3 cm
+                    // for a crown's twin, 39 cm more for its coarsest, drawn only where that
+                    // is under the budget), so depth is compared at 10 cm.
                     let d = compare(
                         (&frame, renderer.objects()),
                         (&reference, exact.objects()),
@@ -229,9 +230,10 @@ fn far_meshes_drawn_coarse_move_outlines_within_their_budget() {
                     // it changes object only where the edge passed near its centre; the
                     // coarse twins lie inside the fine meshes, so a coarse object shrinks.
                     // Only geoms small in the image are drawn coarse, so no long outline
-                    // moves. Measured: at most 23 pixels of 76,800 change object, 19 of one
-                    // object (a pedestrian 7 m from the right camera), 43 change depth by
-                    // more than 10 cm, mean colour difference at most 0.043 levels.
+                    // moves. Measured: at most 24 pixels of 76,800 change object, 19 of one
+                    // object (a pedestrian 7 m from the right camera), 53 change depth by
+                    // more than 10 cm, mean colour difference at most 0.052 levels (with the
+                    // coarsest twins; 23, 19, 43 and 0.043 with one twin per mesh).
                     if k == 0 {
                         assert!(d.object_pixels <= 40, "{at}");
                         assert!(d.worst_object.0 <= 30, "{at}");

@@ -1,7 +1,9 @@
 //! Levels of detail at draw time: after culling, a mesh with a coarse twin in the model
 //! (`sim::lod`: `NAME`, `NAME_far`, numeric `rco_lod_NAME`) is drawn as its twin where the
 //! twin's surface, at most `deviation` metres from the mesh's, moves the outline by at most
-//! the pixel budget: beyond depth `deviation × focal length × k / budget`, with `k` the
+//! the pixel budget, and as the twin's own twin (`NAME_far_far`, numeric `rco_lod_NAME_far`)
+//! where the two steps' deviations together do, and so on down a chain of twins: the
+//! coarsest that fits. A twin fits beyond depth `deviation × focal length × k / budget`, with `k` the
 //! frustum corner's stretch, and only where the geom is small in the image (its bounding
 //! sphere's radius at most a sixteenth of the image's height: a long outline moved by a
 //! fraction of a pixel still flips many pixels). Only the scene's mesh id changes: the geom
@@ -43,11 +45,19 @@ impl LevelsOfDetail {
 
     /// The coarse twin of mesh `mesh`, if it has one.
     pub(crate) fn far_mesh(&self, mesh: usize) -> Option<usize> {
-        self.twins
-            .get(mesh)
-            .copied()
-            .flatten()
+        self.twin(mesh)
             .and_then(|t| usize::try_from(t.far_mesh).ok())
+    }
+
+    /// Mesh `mesh`'s twins, finest first: its twin, the twin's twin, and so on.
+    pub(crate) fn coarser_meshes(&self, mesh: usize) -> impl Iterator<Item = usize> + '_ {
+        // Each step's name is the step before's with a suffix, so a chain never meets
+        // itself; the bound guards a model read some other way.
+        std::iter::successors(self.far_mesh(mesh), |&m| self.far_mesh(m)).take(self.twins.len())
+    }
+
+    fn twin(&self, mesh: usize) -> Option<Twin> {
+        self.twins.get(mesh).copied().flatten()
     }
 
     fn read(model: &MjModel, warn: bool) -> Self {
@@ -119,15 +129,47 @@ impl LevelsOfDetail {
             }
             // MuJoCo's scene names a mesh 2 × id, plus 1 for its convex hull.
             let (mesh, hull) = (g.dataid / 2, g.dataid % 2);
-            let Some(twin) = self.twins.get(mesh as usize).copied().flatten() else {
+            let Ok(mesh) = usize::try_from(mesh) else {
                 continue;
             };
-            if view.is_small(g) && view.outline_shift_px(g, twin.deviation_m) <= budget_px {
-                g.dataid = 2 * twin.far_mesh + hull;
+            if self.twin(mesh).is_none() || !view.is_small(g) {
+                continue;
+            }
+            let shift = |deviation_m| view.outline_shift_px(g, deviation_m);
+            if let Some(far_mesh) = self.coarsest_within(mesh, shift, budget_px) {
+                g.dataid = 2 * far_mesh as i32 + hull;
                 swapped += 1;
             }
         }
         swapped
+    }
+
+    /// The coarsest twin down mesh `mesh`'s chain whose deviation from it (the steps'
+    /// deviations summed) moves the outline by at most `budget_px`, with `shift_px` the
+    /// outline's move for a deviation (m); `None` when not even the first twin fits.
+    fn coarsest_within(
+        &self,
+        mesh: usize,
+        shift_px: impl Fn(f32) -> f32,
+        budget_px: f32,
+    ) -> Option<usize> {
+        let (mut drawn, mut deviation_m, mut next) = (None, 0.0, self.twin(mesh));
+        // A chain is at most as long as the model has meshes.
+        for _ in 0..self.twins.len() {
+            let Some(twin) = next else { break };
+            deviation_m += twin.deviation_m;
+            let Ok(far_mesh) = usize::try_from(twin.far_mesh) else {
+                break;
+            };
+            // A move that cannot be measured (NaN) does not fit.
+            let fits = shift_px(deviation_m) <= budget_px;
+            if !fits {
+                break;
+            }
+            drawn = Some(far_mesh);
+            next = self.twin(far_mesh);
+        }
+        drawn
     }
 }
 
@@ -213,17 +255,54 @@ mod tests {
         let ball = 0;
         assert_eq!(good.twins[ball].map(|t| t.far_mesh), Some(1));
         assert_eq!(good.far_mesh(ball), Some(1));
-        assert_eq!(good.far_mesh(1), None, "the twin has no twin of its own");
+        assert_eq!(good.far_mesh(1), Some(2), "the twin's own twin");
+        assert_eq!(good.far_mesh(2), None, "the coarsest has none");
+        assert_eq!(good.coarser_meshes(ball).collect::<Vec<_>>(), [1, 2]);
+        assert_eq!(good.coarser_meshes(2).count(), 0);
         assert_eq!(good.far_mesh(7), None, "no such mesh");
         assert!(!good.is_empty());
         for bad in [
             r#"<numeric name="rco_lod_ball" data="0"/>"#,
             r#"<numeric name="rco_lod_ball" data="-1"/>"#,
             r#"<numeric name="rco_lod_cube" data="0.1"/>"#,
-            r#"<numeric name="rco_lod_ball_far" data="0.1"/>"#,
+            r#"<numeric name="rco_lod_ball_far_far" data="0.1"/>"#,
         ] {
             assert!(LevelsOfDetail::of_model(&model(bad)).is_empty(), "{bad}");
         }
         assert!(LevelsOfDetail::of_model(&model("")).is_empty());
+        // Only the step from the twin declared: the mesh itself keeps its look.
+        let second_only =
+            LevelsOfDetail::of_model(&model(r#"<numeric name="rco_lod_ball_far" data="0.1"/>"#));
+        assert_eq!(second_only.far_mesh(ball), None);
+        assert_eq!(second_only.far_mesh(1), Some(2));
+    }
+
+    #[test]
+    fn the_coarsest_twin_whose_summed_deviation_fits_is_drawn() {
+        let chain = LevelsOfDetail::of_model(&model(
+            r#"<numeric name="rco_lod_ball" data="0.01"/><numeric name="rco_lod_ball_far" data="0.04"/>"#,
+        ));
+        // An outline's move at depth 10 m with a focal length of 100 px: deviation × 10.
+        let at_10_m = |deviation_m: f32| deviation_m * 100.0 / 10.0;
+        // 0.01 m moves it 0.1 px, 0.05 m (both steps) 0.5 px.
+        assert_eq!(chain.coarsest_within(0, at_10_m, 0.05), None);
+        assert_eq!(chain.coarsest_within(0, at_10_m, 0.1), Some(1));
+        assert_eq!(
+            chain.coarsest_within(0, at_10_m, 0.49),
+            Some(1),
+            "0.4 px would not do: the steps add"
+        );
+        assert_eq!(chain.coarsest_within(0, at_10_m, 0.5), Some(2));
+        assert_eq!(
+            chain.coarsest_within(0, at_10_m, 100.0),
+            Some(2),
+            "the chain ends"
+        );
+        // From the twin, only its own step counts.
+        assert_eq!(chain.coarsest_within(1, at_10_m, 0.4), Some(2));
+        assert_eq!(chain.coarsest_within(2, at_10_m, 100.0), None);
+        // An outline that cannot be placed (NaN) or is in front of the near plane keeps the mesh.
+        assert_eq!(chain.coarsest_within(0, |_| f32::INFINITY, 0.5), None);
+        assert_eq!(chain.coarsest_within(0, |_| f32::NAN, 0.5), None);
     }
 }

@@ -199,8 +199,8 @@ impl ShapeStore {
 pub(super) enum Shows {
     /// Every frame.
     Always,
-    /// When the scene draws model geom `geom` as mesh `mesh`: a mesh with a coarse twin,
-    /// and the twin, of which the levels of detail pick one per frame.
+    /// When the scene draws model geom `geom` as mesh `mesh`: a mesh with coarse twins, and
+    /// each twin, of which the levels of detail pick one per frame.
     AsMesh { geom: usize, mesh: usize },
 }
 
@@ -234,8 +234,8 @@ const TILE_M: f32 = 40.0;
 
 impl StaticBatch {
     /// Bakes `geoms` (a scene of the model, every geom in it) where they never move, are
-    /// opaque and untextured; with `twins` (levels of detail on), a batched mesh with a
-    /// coarse twin is baked twice, as itself and as its twin.
+    /// opaque and untextured; with `twins` (levels of detail on), a batched mesh with
+    /// coarse twins is baked as itself and as each twin.
     ///
     /// # Safety
     /// `gl`'s context must be current on this thread.
@@ -274,11 +274,9 @@ impl StaticBatch {
                     tile.push((shows, part));
                 }
             };
-            match mesh_and_twin(geom, twins) {
-                Some((near, far)) => {
+            match mesh_levels(geom, twins) {
+                Some((near, coarser)) => {
                     twinned[g] = Some(near);
-                    let mut coarse = geom.clone();
-                    coarse.dataid = 2 * far as i32 + geom.dataid % 2;
                     add(
                         Shows::AsMesh {
                             geom: g,
@@ -286,10 +284,11 @@ impl StaticBatch {
                         },
                         baked(model, geom, g),
                     );
-                    add(
-                        Shows::AsMesh { geom: g, mesh: far },
-                        baked(model, &coarse, g),
-                    );
+                    for mesh in coarser {
+                        let mut coarse = geom.clone();
+                        coarse.dataid = 2 * mesh as i32 + geom.dataid % 2;
+                        add(Shows::AsMesh { geom: g, mesh }, baked(model, &coarse, g));
+                    }
                 }
                 None => add(Shows::Always, baked(model, geom, g)),
             }
@@ -382,13 +381,14 @@ fn split_into_tiles(vertices: Vec<Vertex>) -> Vec<Vec<Vertex>> {
     parts.into_values().collect()
 }
 
-/// A mesh geom's mesh and its coarse twin, when `twins` has one for it.
-fn mesh_and_twin(geom: &mjvGeom, twins: Option<&LevelsOfDetail>) -> Option<(usize, usize)> {
+/// A mesh geom's mesh and its coarser twins (finest first), when `twins` has one for it.
+fn mesh_levels(geom: &mjvGeom, twins: Option<&LevelsOfDetail>) -> Option<(usize, Vec<usize>)> {
     if geom.type_ != MjtGeom::mjGEOM_MESH as i32 {
         return None;
     }
     let near = usize::try_from(geom.dataid).ok()? / 2;
-    Some((near, twins?.far_mesh(near)?))
+    let coarser: Vec<usize> = twins?.coarser_meshes(near).collect();
+    (!coarser.is_empty()).then_some((near, coarser))
 }
 
 /// Geom `geom` (model geom `slot`) in world coordinates.

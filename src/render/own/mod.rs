@@ -110,7 +110,7 @@ impl OwnTarget {
             .then(|| unsafe { std::mem::transmute::<_, scene_draw::MultiDrawElements>(multi) });
         let scene_geoms = every_geom(render_model);
         warn_of_undrawn(render_model, &scene_geoms);
-        // With levels of detail on, the static meshes with coarse twins are baked twice.
+        // With levels of detail on, the static meshes with coarse twins are baked once per level.
         let twins = config
             .lod
             .map(|_| LevelsOfDetail::of_model_quietly(render_model));

@@ -36,7 +36,7 @@ pub(super) fn write(
     // inside the torso (from z 0.79, radius 0.19: the cap's farthest point is 0.153 from the
     // torso's axis), so it is left out (420 triangles). Heads are meshes of MuJoCo's sphere
     // tessellation, colliding as spheres in group 3. Each of these meshes has a coarse twin
-    // for far away (`sim::lod`).
+    // for far away and a coarsest one for farther still (`sim::lod`).
     if pool.pedestrians > 0 {
         LodMesh::capsule(0.13, 0.39, false).write("pedestrian_legs", assets, custom);
         LodMesh::capsule(0.19, 0.22, true).write("pedestrian_torso", assets, custom);
@@ -44,9 +44,9 @@ pub(super) fn write(
     if pool.pedestrians > 0 || pool.bicycles > 0 {
         LodMesh::ellipsoid([HEAD_RADIUS_M; 3]).write("person_head", assets, custom);
     }
-    // Bicycle wheels are discs like the signal lamps, with a coarse twin like the people.
+    // Bicycle wheels are discs like the signal lamps, with coarse twins like the people.
     if pool.bicycles > 0 {
-        LodMesh::cylinder(0.34, 0.02, 1, 4).write("bicycle_wheel", assets, custom);
+        LodMesh::cylinder_with_farthest(0.34, 0.02, 1, 4).write("bicycle_wheel", assets, custom);
         LodMesh::capsule(0.18, RIDER_HALF_LENGTH_M, true).write("bicycle_rider", assets, custom);
     }
     for i in 0..pool.pedestrians {

@@ -38,9 +38,10 @@ pub(super) fn write(
     // signal poles (MuJoCo's own cylinder has 16 stacks and 16 cap rings: 1736 triangles
     // against 280), and collides as a cylinder kept out of the cameras in geom group 3. The drawn
     // geom keeps the name `tree_{i}_trunk` that segmentation reports. A crown is a mesh of
-    // MuJoCo's sphere tessellation. Both have a coarse twin for far away (`sim::lod`).
+    // MuJoCo's sphere tessellation. Both have a coarse twin for far away and a coarsest one
+    // for farther still (`sim::lod`).
     if !scenery.trees.is_empty() {
-        LodMesh::cylinder(0.18, 1.6, 4, 1).write("tree_trunk", assets, custom);
+        LodMesh::cylinder_with_farthest(0.18, 1.6, 4, 1).write("tree_trunk", assets, custom);
         LodMesh::ellipsoid(CROWN_RADII_M).write("tree_crown", assets, custom);
     }
     for (i, t) in scenery.trees.iter().enumerate() {
