@@ -6,6 +6,8 @@
 
 use std::collections::BTreeMap;
 
+use rustc_hash::FxHashMap;
+
 use glam::{Mat4, Vec3};
 use glow::HasContext;
 use mujoco_rs::mujoco_c::mjvGeom;
@@ -43,7 +45,9 @@ fn as_bytes(vertices: &[Vertex]) -> Vec<u8> {
 pub(super) struct Indexed {
     vertices: Vec<Vertex>,
     indices: Vec<u32>,
-    seen: std::collections::HashMap<[u32; VERTEX_FLOATS], u32>,
+    /// Each vertex held, by its floats' bits (Fx: the town's batch is some 10⁵ vertices,
+    /// and SipHash was a tenth of the renderer's start).
+    seen: FxHashMap<[u32; VERTEX_FLOATS], u32>,
 }
 
 impl Indexed {
@@ -252,6 +256,7 @@ impl StaticBatch {
             None => Vec::new(),
         };
         let mut by_tile: BTreeMap<(i64, i64), Vec<BakedGeom>> = BTreeMap::new();
+        let mut shapes = ShapeTriangles::new(model);
         for geom in scene_geoms {
             let Some(g) = geoms::model_geom(geom) else {
                 continue;
@@ -282,15 +287,15 @@ impl StaticBatch {
                             geom: g,
                             mesh: near,
                         },
-                        baked(model, geom, g),
+                        shapes.baked(geom, g),
                     );
                     for mesh in coarser {
                         let mut coarse = geom.clone();
                         coarse.dataid = 2 * mesh as i32 + geom.dataid % 2;
-                        add(Shows::AsMesh { geom: g, mesh }, baked(model, &coarse, g));
+                        add(Shows::AsMesh { geom: g, mesh }, shapes.baked(&coarse, g));
                     }
                 }
-                None => add(Shows::Always, baked(model, geom, g)),
+                None => add(Shows::Always, shapes.baked(geom, g)),
             }
         }
         let mut all = Indexed::default();
@@ -391,13 +396,33 @@ fn mesh_levels(geom: &mjvGeom, twins: Option<&LevelsOfDetail>) -> Option<(usize,
     (!coarser.is_empty()).then_some((near, coarser))
 }
 
-/// Geom `geom` (model geom `slot`) in world coordinates.
-fn baked(model: &MjModel, geom: &mjvGeom, slot: usize) -> Vec<Vertex> {
-    let mut out = Vec::new();
-    for (shape, m) in geoms::parts(geom) {
-        bake(&mut out, &shapes::triangles(model, shape), &m, slot);
+/// The model's shapes' triangles in their own frames, each tessellated once however many
+/// geoms share it (a town's trees share two meshes).
+struct ShapeTriangles<'a> {
+    model: &'a MjModel,
+    by_shape: FxHashMap<ShapeKey, Vec<Vertex>>,
+}
+
+impl<'a> ShapeTriangles<'a> {
+    fn new(model: &'a MjModel) -> Self {
+        Self {
+            model,
+            by_shape: FxHashMap::default(),
+        }
     }
-    out
+
+    /// Geom `geom` (model geom `slot`) in world coordinates.
+    fn baked(&mut self, geom: &mjvGeom, slot: usize) -> Vec<Vertex> {
+        let mut out = Vec::new();
+        for (shape, m) in geoms::parts(geom) {
+            let local = self
+                .by_shape
+                .entry(shape)
+                .or_insert_with(|| shapes::triangles(self.model, shape));
+            bake(&mut out, local, &m, slot);
+        }
+        out
+    }
 }
 
 fn bake(out: &mut Vec<Vertex>, local: &[Vertex], m: &Mat4, slot: usize) {
