@@ -147,6 +147,11 @@ impl LanePath {
             Ok(i) => i.min(self.points.len() - 2),
             Err(i) => i.saturating_sub(1).min(self.points.len() - 2),
         };
+        self.between(i, s)
+    }
+
+    /// The point at arc length `s` on segment `i` (from point `i` to `i + 1`).
+    fn between(&self, i: usize, s: f64) -> [f64; 2] {
         let seg = self.s[i + 1] - self.s[i];
         let t = if seg > 0.0 {
             (s - self.s[i]) / seg
@@ -157,11 +162,85 @@ impl LanePath {
         let b = self.points[i + 1];
         [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
     }
+
+    /// A reader of points at arc lengths that mostly grow ([`PathCursor`]).
+    pub fn cursor(&self) -> PathCursor<'_> {
+        PathCursor { path: self, i: 0 }
+    }
+}
+
+/// Points at arc lengths along one path, each exactly as [`LanePath::point_at`] gives it,
+/// found by walking forward from the segment of the last one instead of searching the whole
+/// path: the traffic samples every driver's path ahead every 2 m, every tick.
+#[derive(Debug, Clone)]
+pub struct PathCursor<'a> {
+    path: &'a LanePath,
+    /// The segment of the last point read.
+    i: usize,
+}
+
+impl PathCursor<'_> {
+    /// The point at arc length `s_m`, as [`LanePath::point_at`].
+    pub fn point_at(&mut self, s_m: f64) -> [f64; 2] {
+        let path = self.path;
+        let n = path.points.len();
+        if path.closed || n < 2 || !s_m.is_finite() || path.length_m() <= 0.0 {
+            return path.point_at(s_m);
+        }
+        let s = s_m.clamp(0.0, path.length_m());
+        if path.s[self.i] > s {
+            self.i = 0;
+        }
+        // The last segment starting at or before `s`: the search's answer, but where `s`
+        // equals an arc length that several points share (a segment too short to add to
+        // it), where the search may take any of them, points less than a rounding apart.
+        while self.i + 2 < n && path.s[self.i + 1] <= s {
+            self.i += 1;
+        }
+        path.between(self.i, s)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cursor_reads_the_points_the_search_gives_bit_for_bit() {
+        // A bend with a repeated point (a zero-length segment) and uneven segments.
+        let bend = LanePath::new(
+            vec![
+                [0.0, 0.0],
+                [3.3, 0.1],
+                [3.3, 0.1],
+                [7.0, 1.9],
+                [9.1, 5.5],
+                [9.4, 12.0],
+            ],
+            false,
+        );
+        let len = bend.length_m();
+        let mut cursor = bend.cursor();
+        // Forward every 0.37 m past both ends, then backwards, then at each point's own
+        // arc length (where the search finds an exact match).
+        let mut at: Vec<f64> = (-3..60).map(|k| f64::from(k) * 0.37).collect();
+        at.extend([len, len + 1.0, 5.0, 0.0, -0.0, 2.0]);
+        at.extend(bend.s.clone());
+        for s in at {
+            let (a, b) = (cursor.point_at(s), bend.point_at(s));
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "at {s}");
+        }
+        // A loop and a NaN are handed to the search.
+        let ring = LanePath::new(vec![[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 0.0]], true);
+        let mut around = ring.cursor();
+        for s in [1.0, 9.0, 14.5, 30.0] {
+            assert_eq!(around.point_at(s), ring.point_at(s));
+        }
+        assert!(cursor.point_at(f64::NAN)[0].is_nan() && bend.point_at(f64::NAN)[0].is_nan());
+        // A path of one point.
+        let dot = LanePath::new(vec![[2.0, 3.0]], false);
+        assert_eq!(dot.cursor().point_at(5.0), [2.0, 3.0]);
+    }
 
     #[test]
     fn projection_on_a_straight_line() {

@@ -228,9 +228,11 @@ impl Driver {
         let mut offset = -self.s_m;
         let mut d = step_m;
         for &l in &self.route {
-            let len = net.lanes[l].path.length_m();
+            let path = &net.lanes[l].path;
+            let len = path.length_m();
+            let mut along = path.cursor();
             while d <= ahead_m && d - offset <= len + 1e-9 {
-                out.push((d, net.lanes[l].path.point_at(d - offset)));
+                out.push((d, along.point_at(d - offset)));
                 d += step_m;
             }
             offset += len;
