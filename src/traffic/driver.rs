@@ -292,6 +292,18 @@ pub fn nearest_obstacle_on_path<'a>(
 ) -> Option<(f64, f64, usize)> {
     let reach = path.last().map_or(0.0, |p| p.0) + 5.0;
     let &(_, first) = path.first()?;
+    // The box around the path's points: an obstacle farther than its lateral reach outside
+    // it cannot come within that reach of any point (most obstacles, every tick), so the
+    // points are not walked for it. The margin keeps rounding from ever deciding it.
+    let (lo, hi) = path.iter().fold(
+        ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+        |(lo, hi), &(_, p)| {
+            (
+                [lo[0].min(p[0]), lo[1].min(p[1])],
+                [hi[0].max(p[0]), hi[1].max(p[1])],
+            )
+        },
+    );
     let mut best: Option<(f64, f64, usize)> = None;
     for o in obstacles {
         if o.who == me {
@@ -301,6 +313,14 @@ pub fn nearest_obstacle_on_path<'a>(
             continue;
         }
         let lateral = driver.width_m / 2.0 + o.radius_m + 0.6;
+        let outside = lateral + 1e-6;
+        if o.at[0] < lo[0] - outside
+            || o.at[0] > hi[0] + outside
+            || o.at[1] < lo[1] - outside
+            || o.at[1] > hi[1] + outside
+        {
+            continue;
+        }
         for &(d, p) in path {
             let dist = ((o.at[0] - p[0]).powi(2) + (o.at[1] - p[1]).powi(2)).sqrt();
             if dist < lateral {
