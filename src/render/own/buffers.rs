@@ -1,7 +1,7 @@
 //! The renderer's GL buffers: every shape once in its own frame (drawn with a matrix per
 //! geom), the static batch (the geoms that never move, baked into world coordinates, one
 //! piece per geom culled on its own, a geom larger than a tile cut into a piece per tile,
-//! and a second piece for a mesh with a coarse twin when levels of detail are on), and the
+//! and a piece per coarse twin of a mesh that has them when levels of detail are on), and the
 //! material table the shader reads each geom's colour, material and object id from.
 
 use std::collections::BTreeMap;
