@@ -138,31 +138,48 @@ impl Framebuffer {
             height: self.height as u32,
             ..CameraFrame::default()
         };
+        if w == 0 || h == 0 {
+            return frame;
+        }
+        // Each image is written into its full size row by row, so that the copies are plain
+        // loops over fixed-size chunks (a push per pixel was 3 % of a frame's samples).
         if passes.rgb {
-            let mut rgb = Vec::with_capacity(w * h * 3);
-            for row in self.rgba.chunks_exact(w * 4).rev() {
-                for px in row.chunks_exact(4) {
-                    rgb.extend_from_slice(&px[..3]);
+            let mut rgb = vec![0u8; w * h * 3];
+            for (out, row) in rgb
+                .chunks_exact_mut(w * 3)
+                .zip(self.rgba.chunks_exact(w * 4).rev())
+            {
+                for (o, px) in out.chunks_exact_mut(3).zip(row.chunks_exact(4)) {
+                    o.copy_from_slice(&px[..3]);
                 }
             }
             frame.rgb = rgb;
         }
         if passes.segmentation {
-            let mut ids = Vec::with_capacity(w * h);
-            for row in self.ids.chunks_exact(w * 4).rev() {
-                ids.extend(row.chunks_exact(4).map(|px| i32::from_ne_bytes(pixel(px))));
+            let mut ids = vec![0i32; w * h];
+            for (out, row) in ids
+                .chunks_exact_mut(w)
+                .zip(self.ids.chunks_exact(w * 4).rev())
+            {
+                for (o, px) in out.iter_mut().zip(row.chunks_exact(4)) {
+                    *o = i32::from_ne_bytes(pixel(px));
+                }
             }
             frame.segmentation = ids;
         }
         if passes.depth {
-            let mut depth = Vec::with_capacity(w * h);
-            for row in self.depth.chunks_exact(w * 4).rev() {
-                depth.extend(row.chunks_exact(4).map(|px| {
+            let mut depth = vec![0f32; w * h];
+            let k = 1.0 - near_m / far_m;
+            for (out, row) in depth
+                .chunks_exact_mut(w)
+                .zip(self.depth.chunks_exact(w * 4).rev())
+            {
+                for (o, px) in out.iter_mut().zip(row.chunks_exact(4)) {
                     // Reversed depth (1 at the near plane); MuJoCo's read-back gives 1 − this,
                     // which the same conversion as its renderer's turns to metres.
                     let d = 1.0 - f32::from_ne_bytes(pixel(px));
-                    near_m / (1.0 - d * (1.0 - near_m / far_m))
-                }));
+                    *o = near_m / (1.0 - d * k);
+                }
             }
             frame.depth_m = depth;
         }
