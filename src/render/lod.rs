@@ -3,12 +3,12 @@
 //! twin's surface, at most `deviation` metres from the mesh's, moves the outline by at most
 //! the pixel budget, and as the twin's own twin (`NAME_far_far`, numeric `rco_lod_NAME_far`)
 //! where the two steps' deviations together do, and so on down a chain of twins: the
-//! coarsest that fits. A twin fits beyond depth `deviation × focal length × k / budget`, with `k` the
-//! frustum corner's stretch, and only where the geom is small in the image (its bounding
-//! sphere's radius at most a sixteenth of the image's height: a long outline moved by a
-//! fraction of a pixel still flips many pixels). Only the scene's mesh id changes: the geom
-//! keeps its object, segmentation id and pose, so masks and depth move by under a pixel
-//! along far outlines. It is off unless a budget is set (`RenderConfig::lod`).
+//! coarsest that fits. A twin fits beyond depth `deviation × focal length × k / budget`,
+//! with `k` the frustum corner's stretch, and only where the geom is small in the image
+//! (its bounding sphere's radius at most a sixteenth of the image's height: a long outline
+//! moved by a fraction of a pixel still flips many pixels). Only the scene's mesh id
+//! changes: the geom keeps its object, segmentation id and pose, so masks and depth move by
+//! under a pixel along far outlines. It is off unless a budget is set (`RenderConfig::lod`).
 
 use mujoco_rs::mujoco_c::{mjvGLCamera, mjvGeom, mjvScene};
 use mujoco_rs::prelude::*;
