@@ -347,6 +347,13 @@ fn bench_loop_renders_one_or_three_cameras_and_refuses_others() {
         ] {
             assert!(v[key].as_f64().is_some_and(f64::is_finite), "{key} in {v}");
         }
+        // The cameras' share splits into drawing and the work on the frames, both under way.
+        let share = |s: &str, k: &str| v[s][k].as_f64().unwrap_or(f64::NAN);
+        let drawing = share("cameras_split", "drawing");
+        let perceiving = share("cameras_split", "painting_and_perception");
+        assert!(drawing > 0.0 && perceiving > 0.0, "{v}");
+        let cameras = share("share", "cameras_and_perception");
+        assert!((drawing + perceiving - cameras).abs() < 1e-9, "{v}");
     }
     let two = rco()
         .args(["bench-loop", "--seconds", "1", "--cameras", "2"])

@@ -290,7 +290,9 @@ impl Episode {
             .map(|(ci, &cam)| (ci, cam))
             .collect();
         let ids: Vec<usize> = rendered.iter().map(|&(_, cam)| cam).collect();
+        let t_draw = Instant::now();
         let frames = r.render(world.sim.data_mut(), &ids, Passes::PERCEPTION);
+        self.timing.camera_draw_s += t_draw.elapsed().as_secs_f64();
         self.timing.triangles.add(&r.last_triangles());
         self.timing.camera_draws += ids.len() as u64;
         for (&(ci, cam), frame) in rendered.iter().zip(frames) {

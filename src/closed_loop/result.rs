@@ -174,6 +174,9 @@ impl RcoReport {
 pub struct LoopTiming {
     /// Rendering the cameras, painting deficits, perception.
     pub cameras_s: f64,
+    /// Of `cameras_s`, drawing the cameras (the scenes updated, drawn and read back); the
+    /// rest is painting the deficit, perception and LLM-RCO's look at the frames.
+    pub camera_draw_s: f64,
     /// The agent's decisions.
     pub agent_s: f64,
     /// Scenarios, traffic, lights and MuJoCo.
@@ -371,6 +374,10 @@ pub fn bench_report(result: &RunResult, config: &RunConfig) -> serde_json::Value
             "agent": t.agent_s / total.max(1e-9),
             "world_physics_traffic": t.world_s / total.max(1e-9),
             "monitor": t.monitor_s / total.max(1e-9),
+        },
+        "cameras_split": {
+            "drawing": t.camera_draw_s / total.max(1e-9),
+            "painting_and_perception": (t.cameras_s - t.camera_draw_s).max(0.0) / total.max(1e-9),
         },
         "record_and_video_share_of_tick": (config.record.enabled() || config.video.is_some())
             .then(|| t.record_s / total.max(1e-9)),
