@@ -141,47 +141,20 @@ impl Framebuffer {
         if w == 0 || h == 0 {
             return frame;
         }
-        // Each image is written into its full size row by row, so that the copies are plain
-        // loops over fixed-size chunks (a push per pixel was 3 % of a frame's samples).
         if passes.rgb {
-            let mut rgb = vec![0u8; w * h * 3];
-            for (out, row) in rgb
-                .chunks_exact_mut(w * 3)
-                .zip(self.rgba.chunks_exact(w * 4).rev())
-            {
-                for (o, px) in out.chunks_exact_mut(3).zip(row.chunks_exact(4)) {
-                    o.copy_from_slice(&px[..3]);
-                }
-            }
-            frame.rgb = rgb;
+            frame.rgb = top_row_first(&self.rgba, w, h, |px| [px[0], px[1], px[2]]);
         }
         if passes.segmentation {
-            let mut ids = vec![0i32; w * h];
-            for (out, row) in ids
-                .chunks_exact_mut(w)
-                .zip(self.ids.chunks_exact(w * 4).rev())
-            {
-                for (o, px) in out.iter_mut().zip(row.chunks_exact(4)) {
-                    *o = i32::from_ne_bytes(pixel(px));
-                }
-            }
-            frame.segmentation = ids;
+            frame.segmentation = top_row_first(&self.ids, w, h, |px| [i32::from_ne_bytes(px)]);
         }
         if passes.depth {
-            let mut depth = vec![0f32; w * h];
             let k = 1.0 - near_m / far_m;
-            for (out, row) in depth
-                .chunks_exact_mut(w)
-                .zip(self.depth.chunks_exact(w * 4).rev())
-            {
-                for (o, px) in out.iter_mut().zip(row.chunks_exact(4)) {
-                    // Reversed depth (1 at the near plane); MuJoCo's read-back gives 1 − this,
-                    // which the same conversion as its renderer's turns to metres.
-                    let d = 1.0 - f32::from_ne_bytes(pixel(px));
-                    *o = near_m / (1.0 - d * k);
-                }
-            }
-            frame.depth_m = depth;
+            frame.depth_m = top_row_first(&self.depth, w, h, |px| {
+                // Reversed depth (1 at the near plane); MuJoCo's read-back gives 1 − this,
+                // which the same conversion as its renderer's turns to metres.
+                let d = 1.0 - f32::from_ne_bytes(px);
+                [near_m / (1.0 - d * k)]
+            });
         }
         frame
     }
@@ -199,4 +172,26 @@ impl Framebuffer {
 #[inline]
 fn pixel(px: &[u8]) -> [u8; 4] {
     [px[0], px[1], px[2], px[3]]
+}
+
+/// A read-back image (`w` × `h` pixels of four bytes, bottom row first, as GL gives it) top
+/// row first, each pixel turned into `N` values by `convert`. The image is written into its
+/// full size row by row, so that the copies are plain loops over fixed-size chunks (a push
+/// per pixel was 3 % of a frame's samples).
+fn top_row_first<T: Copy + Default, const N: usize>(
+    read_back: &[u8],
+    w: usize,
+    h: usize,
+    convert: impl Fn([u8; 4]) -> [T; N],
+) -> Vec<T> {
+    let mut out = vec![T::default(); w * h * N];
+    for (row_out, row) in out
+        .chunks_exact_mut(w * N)
+        .zip(read_back.chunks_exact(w * 4).rev())
+    {
+        for (o, px) in row_out.chunks_exact_mut(N).zip(row.chunks_exact(4)) {
+            o.copy_from_slice(&convert(pixel(px)));
+        }
+    }
+    out
 }
